@@ -1,0 +1,6 @@
+# tron1_flat: TRON1 walking on flat ground with BarlowWalk's observations and rewards.
+# Every key not given here keeps the default of tron1_env/config.py (EnvCfg), which is this task's.
+num_envs: 4096
+episode_length_s: 20.0
+terrain:
+  type: plane

@@ -1,0 +1,211 @@
+"""Typed configuration of a TRON1 locomotion task.
+
+Every field has the default of ``tron1_flat``; the YAML files under ``configs/tasks/`` only state what differs
+and are loaded strictly (:func:`tron1_env.utils.config.from_dict`), so a misspelt key fails at load time.
+Units are SI (m, s, rad, N, kg) unless a name says otherwise. Joint lists are in LimX's SDK order:
+abad_L, hip_L, knee_L, ankle_L, abad_R, hip_R, knee_R, ankle_R.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from tron1_env.terrain import TerrainCfg
+
+
+@dataclass
+class RobotCfg:
+    mjcf: str = "resources/robots/tron1/tron1.xml"
+    """MJCF of the robot, relative to the repository root (or absolute)."""
+    default_joint_pos: list[float] = field(
+        default_factory=lambda: [0.0, 0.15, 0.30, -0.15, 0.0, -0.15, -0.30, -0.15]
+    )
+    """Nominal pose the actions are offsets from (rad). Slightly crouched: see ``docs/robot.md``."""
+    init_base_height: float = 0.78
+    """Base height above the ground at reset (m): the soles just touch the ground in the default pose."""
+    kp: list[float] = field(default_factory=lambda: [100.0, 100.0, 150.0, 45.0] * 2)
+    """PD stiffness per joint (N m/rad), the paper's gains."""
+    kd: list[float] = field(default_factory=lambda: [1.5, 1.5, 1.5, 0.8] * 2)
+    """PD damping per joint (N m s/rad), the paper's gains."""
+    action_scale: float = 0.25
+    """Joint target = default_joint_pos + action_scale * action."""
+    sole_offset: list[float] = field(default_factory=lambda: [0.01, 0.0, -0.06])
+    """Centre of the sole in the foot body's frame (m): where foot heights are measured."""
+    reset_joint_pos_noise: float = 0.1
+    """Joint angles at reset: default pose + uniform noise of this half-width (rad)."""
+    reset_base_vel_noise: float = 0.2
+    """Base linear and angular velocity at reset: uniform noise of this half-width (m/s, rad/s)."""
+    foot_bodies: list[str] = field(default_factory=lambda: ["ankle_L_Link", "ankle_R_Link"])
+    foot_contact_sensors: list[str] = field(default_factory=lambda: ["foot_L_contact", "foot_R_contact"])
+    termination_contact_sensors: list[str] = field(
+        default_factory=lambda: [
+            "base_Link_contact",
+            "hip_L_Link_contact",
+            "hip_R_Link_contact",
+            "knee_L_Link_contact",
+            "knee_R_Link_contact",
+        ]
+    )
+    """Contact sensors whose any contact with the ground ends the episode as a fall."""
+
+
+@dataclass
+class SimCfg:
+    """Physics settings. See the comment in :mod:`tron1_env.sim` for the reasoning behind the defaults."""
+
+    dt: float = 0.005
+    """Physics step (s): 200 Hz."""
+    decimation: int = 4
+    """Physics steps per policy step: 50 Hz control."""
+    integrator: Literal["implicitfast", "euler"] = "implicitfast"
+    cone: Literal["pyramidal", "elliptic"] = "pyramidal"
+    solver: Literal["newton", "cg"] = "newton"
+    iterations: int = 10
+    ls_iterations: int = 20
+    nconmax: int = 16
+    """Contacts allocated per world (one pool shared by all worlds)."""
+    njmax: int = 64
+    """Constraint rows per world (a strict cap: rows past it would be dropped, so overflow is reported)."""
+    graph_capture: bool = True
+    """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
+
+
+@dataclass
+class CommandsCfg:
+    resampling_time: float = 5.0
+    """Seconds between command resamples (each env on its own clock)."""
+    lin_vel_x: list[float] = field(default_factory=lambda: [-0.8, 1.0])
+    lin_vel_y: list[float] = field(default_factory=lambda: [-0.5, 0.5])
+    ang_vel_yaw: list[float] = field(default_factory=lambda: [-1.0, 1.0])
+    standing_fraction: float = 0.1
+    """Share of resampled commands that are exactly zero (standing still)."""
+    min_norm: float = 0.1
+    """Planar commands below this speed (m/s) are zeroed, so 'moving' commands really move."""
+
+
+@dataclass
+class GaitCfg:
+    frequency: float = 1.25
+    """Gait clock frequency (Hz): one full stride per period."""
+    stance_ratio: float = 0.55
+    """A foot is in stance while its phase is below this (Table IV: phi < 0.55)."""
+    offsets: list[float] = field(default_factory=lambda: [0.0, 0.5])
+    """Phase offset of the left and right foot."""
+
+
+@dataclass
+class NoiseCfg:
+    """Uniform noise half-widths in physical units (Table I), applied to the actor's observations only."""
+
+    enabled: bool = True
+    lin_vel: float = 0.1
+    ang_vel: float = 0.2
+    gravity: float = 0.05
+    joint_pos: float = 0.01
+    joint_vel: float = 1.5
+    actions: float = 0.01
+
+
+@dataclass
+class ObsScalesCfg:
+    lin_vel: float = 2.0
+    ang_vel: float = 0.25
+    gravity: float = 1.0
+    commands: list[float] = field(default_factory=lambda: [2.0, 2.0, 0.25])
+    joint_pos: float = 1.0
+    joint_vel: float = 0.05
+    actions: float = 1.0
+    heights: float = 5.0
+
+
+@dataclass
+class ObservationsCfg:
+    history_length: int = 5
+    """Frames in ``history`` and ``history_prev`` (the paper's obs_new_hist[5:10])."""
+    slr_history: bool = False
+    """Also return ``slr_history`` / ``slr_history_prev`` (10 frames each) for the SLR baseline."""
+    slr_history_length: int = 10
+    clip: float = 100.0
+    scales: ObsScalesCfg = field(default_factory=ObsScalesCfg)
+    noise: NoiseCfg = field(default_factory=NoiseCfg)
+    height_grid_x: list[float] = field(default_factory=lambda: [-0.8, 0.8])
+    """Forward extent of the critic's height grid (m, 17 points at 0.1 m)."""
+    height_grid_y: list[float] = field(default_factory=lambda: [-0.5, 0.5])
+    """Lateral extent of the critic's height grid (m, 11 points at 0.1 m)."""
+    height_grid_resolution: float = 0.1
+
+
+@dataclass
+class RewardsCfg:
+    """Reward weights by term name: each name ``n`` calls ``LeggedRobot._reward_<n>``; weight 0 disables it.
+
+    Convention (legged_gym): each term is multiplied by ``weight * policy_dt``, so weights are per second.
+    Defaults are Table IV; the three rows whose printed sign is evidently a typo use the standard sign
+    (``feet_clearance``, ``dof_vel``) and form (``action_smoothness``): see ``docs/rewards.md``.
+    """
+
+    weights: dict[str, float] = field(
+        default_factory=lambda: {
+            "tracking_lin_vel": 5.0,
+            "tracking_ang_vel": 2.5,
+            "action_smoothness": -0.01,
+            "ang_vel_xy": -0.05,
+            "base_height": -10.0,
+            "orientation": -1.0,
+            "feet_clearance": -1.0,
+            "torques": -8e-5,
+            "power": -2e-3,
+            "dof_vel": -1e-3,
+            "dof_acc": -2.5e-7,
+            "feet_swing_height": -20.0,
+            "contact": 0.18,
+            "base_acc": 0.2,
+            "feet_contact_forces": -0.002,
+            "feet_air_time": 1.0,
+            "feet_contact_number": 1.2,
+        }
+    )
+    tracking_sigma: float = 0.25
+    base_height_target: float = 0.74
+    """Target base height above the terrain (m)."""
+    foot_clearance_target: float = 0.1
+    """Swing-foot height the feet_clearance term pulls towards (m)."""
+    swing_height_target: float = 0.1
+    """Swing-foot height of the feet_swing_height term (m, Table IV's 0.1)."""
+    max_contact_force: float = 300.0
+    """Foot contact force above which feet_contact_forces penalizes (N; ~1.5 x body weight)."""
+    feet_air_time_target: float = 0.5
+    base_acc_scale: float = 3.0
+    """exp(-scale * |delta base velocity|) in base_acc (Table IV's ||.||_3)."""
+    contact_force_threshold: float = 1.0
+    """Vertical foot force (N) above which a foot counts as in contact (Table IV's F_z > 1)."""
+    contact_number_force_threshold: float = 5.0
+    """The same threshold for feet_contact_number (Table IV's F_z > 5)."""
+    only_positive_rewards: bool = True
+    """Clip the total reward at zero from below (legged_gym), which stops early training learning to die."""
+
+
+@dataclass
+class TerminationCfg:
+    max_tilt: float = 1.0
+    """Episode ends as a fall when the base tilts more than this from upright (rad)."""
+    min_base_height: float = 0.3
+    """Episode ends as a fall when the base is lower than this above the terrain (m)."""
+    max_joint_vel: float = 100.0
+    """Any joint faster than this (rad/s), or a non-finite state, counts as a blow-up: reset and counted."""
+
+
+@dataclass
+class EnvCfg:
+    num_envs: int = 4096
+    episode_length_s: float = 20.0
+    seed: int = 0
+    robot: RobotCfg = field(default_factory=RobotCfg)
+    sim: SimCfg = field(default_factory=SimCfg)
+    commands: CommandsCfg = field(default_factory=CommandsCfg)
+    gait: GaitCfg = field(default_factory=GaitCfg)
+    observations: ObservationsCfg = field(default_factory=ObservationsCfg)
+    rewards: RewardsCfg = field(default_factory=RewardsCfg)
+    termination: TerminationCfg = field(default_factory=TerminationCfg)
+    terrain: TerrainCfg = field(default_factory=TerrainCfg)

@@ -1,0 +1,156 @@
+"""A thin layer over MuJoCo Warp: N independent worlds of one model, seen from torch without copies.
+
+Solver choices (``SimCfg`` defaults), for speed and stability at 200 Hz:
+- ``implicitfast`` integrates the position actuators' damping implicitly, so the PD gains (kd up to 1.5 on
+  ~0.02 kg m^2 of reflected inertia) stay stable at dt = 5 ms, and costs no more than Euler here.
+- a ``pyramidal`` friction cone gives linear constraint rows that the Newton solver handles cheaply;
+  10 Newton iterations with 20 line-search steps converge for a biped on the ground (mjlab's settings).
+- contact buffers are sized to what the robot can touch: only the two box feet (4 contacts each against a
+  plane) plus the few fall-detecting geoms collide with the ground, and only with the ground. ``njmax``
+  is a strict per-world cap in MuJoCo Warp (rows past it are silently dropped), so every step the
+  overflow bitmask is read on the device and the env reports the number of worlds that overflowed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+
+import mujoco
+import mujoco_warp as mjw
+import torch
+import warp as wp
+
+from tron1_env.config import SimCfg
+
+# Overflows that mean lost physics. Iteration limits only mean a not fully converged solve.
+PHYSICS_OVERFLOWS = int(mjw.OverflowType.ALL & ~(mjw.OverflowType.ITERATIONS | mjw.OverflowType.LS_ITERATIONS))
+
+_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+_CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG}
+
+
+def apply_sim_options(mjm: mujoco.MjModel, cfg: SimCfg) -> None:
+    """Write the solver settings of ``cfg`` into a host model before it is put on the device."""
+    mjm.opt.timestep = cfg.dt
+    mjm.opt.integrator = _INTEGRATORS[cfg.integrator]
+    mjm.opt.cone = _CONES[cfg.cone]
+    mjm.opt.solver = _SOLVERS[cfg.solver]
+    mjm.opt.iterations = cfg.iterations
+    mjm.opt.ls_iterations = cfg.ls_iterations
+
+
+class Simulation:
+    """``num_envs`` MuJoCo Warp worlds with torch views of their state and of per-world model fields.
+
+    Every tensor attribute shares memory with a Warp array: writing into it (in place) changes the simulation,
+    and the simulation's updates are visible without a copy. Shapes use N = num_envs.
+
+    Args:
+        mjm: The compiled host model (solver options are taken from ``cfg``).
+        num_envs: Number of worlds N.
+        device: Torch device string, ``"cpu"`` or ``"cuda[:k]"``.
+        cfg: Physics settings.
+        per_world_fields: Model fields given a leading N dimension, so they can differ per world
+            (e.g. ``actuator_gainprm`` for per-env PD gains); see :attr:`model_views`.
+    """
+
+    def __init__(
+        self,
+        mjm: mujoco.MjModel,
+        num_envs: int,
+        device: str,
+        cfg: SimCfg,
+        per_world_fields: tuple[str, ...] = (),
+    ) -> None:
+        wp.init()
+        wp.config.log_level = wp.LOG_WARNING
+        self.cfg = cfg
+        self.num_envs = num_envs
+        self.device = torch.device(device)
+        self.wp_device = wp.device_from_torch(self.device)
+        self.mjm = mjm
+        apply_sim_options(mjm, cfg)
+        with wp.ScopedDevice(self.wp_device):
+            self.model = mjw.put_model(mjm, batch_sizes={name: num_envs for name in per_world_fields})
+            self.model.opt.warn_overflow = PHYSICS_OVERFLOWS
+            self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=cfg.nconmax, njmax=cfg.njmax)
+        d = self.data
+        self.qpos = wp.to_torch(d.qpos)  # [N, nq]
+        self.qvel = wp.to_torch(d.qvel)  # [N, nv]
+        self.qacc = wp.to_torch(d.qacc)  # [N, nv]
+        self.ctrl = wp.to_torch(d.ctrl)  # [N, nu]
+        self.actuator_force = wp.to_torch(d.actuator_force)  # [N, nu]
+        self.xpos = wp.to_torch(d.xpos)  # [N, nbody, 3]
+        self.xquat = wp.to_torch(d.xquat)  # [N, nbody, 4] (w, x, y, z)
+        self.xmat = wp.to_torch(d.xmat)  # [N, nbody, 3, 3]
+        self.cvel = wp.to_torch(d.cvel)  # [N, nbody, 6] (angular, linear) at subtree_com of the root
+        self.subtree_com = wp.to_torch(d.subtree_com)  # [N, nbody, 3]
+        self.xfrc_applied = wp.to_torch(d.xfrc_applied)  # [N, nbody, 6] (force, torque) in world frame
+        self.sensordata = wp.to_torch(d.sensordata)  # [N, nsensordata]
+        self.overflow = wp.to_torch(d.overflow)  # [N] int bitmask, sticky until the world is reset
+        self.model_views = {name: wp.to_torch(getattr(self.model, name)) for name in per_world_fields}
+        self._reset_mask = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
+        self._reset_mask_wp = wp.from_torch(self._reset_mask)
+        self._graph = None
+        if self.device.type == "cuda":
+            self._wp_stream = wp.get_stream(self.wp_device)
+            self._wp_stream_torch = wp.stream_to_torch(self._wp_stream)
+
+    # ---------------------------------------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance every world by ``cfg.decimation`` physics steps (one policy step)."""
+        with self._on_warp():
+            if self._graph is not None:
+                wp.capture_launch(self._graph)
+            else:
+                self._substeps()  # the first call also compiles and loads every kernel
+                if self.device.type == "cuda" and self.cfg.graph_capture:
+                    self._graph = self._capture()
+
+    def reset(self, mask: torch.Tensor) -> None:
+        """Reset the worlds where ``mask`` [N] (bool) is true to the model defaults (qpos0, zero velocity,
+        cleared warm start, forces and overflow flags); the caller then writes the new state in place."""
+        self._reset_mask.copy_(mask)
+        with self._on_warp():
+            mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
+
+    def forward(self) -> None:
+        """Recompute derived quantities (kinematics, sensors) of the current state of every world."""
+        with self._on_warp():
+            mjw.forward(self.model, self.data)
+
+    def physics_overflow(self) -> torch.Tensor:
+        """[N] bool: worlds whose contact or constraint buffers overflowed since their last reset."""
+        return (self.overflow & PHYSICS_OVERFLOWS) != 0
+
+    # ---------------------------------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def _on_warp(self):
+        """Run Warp launches on this device, ordered after pending torch work and before later torch work.
+
+        Warp has its own CUDA stream; stream waits order the two without blocking the host.
+        """
+        cuda = self.device.type == "cuda"
+        if cuda:
+            self._wp_stream_torch.wait_stream(torch.cuda.current_stream(self.device))
+        with wp.ScopedDevice(self.wp_device):
+            yield
+        if cuda:
+            torch.cuda.current_stream(self.device).wait_stream(self._wp_stream_torch)
+
+    def _substeps(self) -> None:
+        for _ in range(self.cfg.decimation):
+            mjw.step(self.model, self.data)
+
+    def _capture(self):
+        gc_was_enabled = gc.isenabled()
+        gc.disable()  # a collection during capture could free arrays the graph records
+        try:
+            with wp.ScopedCapture(device=self.wp_device) as capture:
+                self._substeps()
+        finally:
+            if gc_was_enabled:
+                gc.enable()
+        return capture.graph
