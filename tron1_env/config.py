@@ -19,11 +19,12 @@ class RobotCfg:
     mjcf: str = "resources/robots/tron1/tron1.xml"
     """MJCF of the robot, relative to the repository root (or absolute)."""
     default_joint_pos: list[float] = field(
-        default_factory=lambda: [0.0, 0.15, 0.30, -0.15, 0.0, -0.15, -0.30, -0.15]
+        default_factory=lambda: [0.0, 0.2, 0.4, -0.2, 0.0, -0.2, -0.4, -0.2]
     )
-    """Nominal pose the actions are offsets from (rad). Slightly crouched: see ``docs/robot.md``."""
-    init_base_height: float = 0.78
-    """Base height above the ground at reset (m): the soles just touch the ground in the default pose."""
+    """Nominal pose the actions are offsets from (rad): the MJCF's ``home`` key, knees bent 0.2 rad more than
+    at the zero pose (room to extend in swing and to absorb touchdowns, CoM 5.7 cm lower; see tron1.xml)."""
+    init_base_height: float = 0.772
+    """Base height above the ground at reset (m): the soles 2 mm above the ground in the default pose."""
     kp: list[float] = field(default_factory=lambda: [100.0, 100.0, 150.0, 45.0] * 2)
     """PD stiffness per joint (N m/rad), the paper's gains."""
     kd: list[float] = field(default_factory=lambda: [1.5, 1.5, 1.5, 0.8] * 2)
@@ -167,7 +168,7 @@ class RewardsCfg:
         }
     )
     tracking_sigma: float = 0.25
-    base_height_target: float = 0.74
+    base_height_target: float = 0.75
     """Target base height above the terrain (m)."""
     foot_clearance_target: float = 0.1
     """Swing-foot height the feet_clearance term pulls towards (m)."""

@@ -111,7 +111,8 @@ class Simulation:
 
     def reset(self, mask: torch.Tensor) -> None:
         """Reset the worlds where ``mask`` [N] (bool) is true to the model defaults (qpos0, zero velocity,
-        cleared warm start, forces and overflow flags); the caller then writes the new state in place."""
+        cleared warm start, forces and overflow flags); the caller then writes the new state in place.
+        Derived quantities (poses, sensors) of those worlds are refreshed by the next :meth:`step`."""
         self._reset_mask.copy_(mask)
         with self._on_warp():
             mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
@@ -143,6 +144,11 @@ class Simulation:
     def _substeps(self) -> None:
         for _ in range(self.cfg.decimation):
             mjw.step(self.model, self.data)
+        # mj_step computes positions before integrating: refresh body poses and velocities so that they
+        # belong to the final qpos/qvel (sensors keep the last substep's contact forces).
+        mjw.kinematics(self.model, self.data)
+        mjw.com_pos(self.model, self.data)
+        mjw.com_vel(self.model, self.data)
 
     def _capture(self):
         gc_was_enabled = gc.isenabled()
