@@ -1,12 +1,16 @@
-"""Curriculum terrain for TRON1: one MuJoCo heightfield plus an exact torch height lookup.
+"""Curriculum terrain for TRON1: tile-sized MuJoCo heightfields plus an exact torch height lookup.
 
 Layout (legged_gym's): a grid of square tiles, rows are difficulty levels (along world +x), columns
 are terrain types (along world +y, several columns per type), surrounded by a flat border at height 0.
 World (0, 0) is the outer corner of tile (level 0, column 0); tile (l, c) covers
 x in [l * tile_size, (l + 1) * tile_size), y in [c * tile_size, (c + 1) * tile_size), and robots spawn at
-its centre, on a flat platform. The whole map is ONE heightfield geom, because MuJoCo Warp collides
-every world with the whole terrain and its broadphase cost grows with the number of terrain geoms
-(a heightfield costs one geom pair per robot geom, whatever its size).
+its centre, on a flat platform. In MuJoCo the map is a few heightfield geoms, one per tile plus the
+border pieces (flat pieces become boxes), never thousands of boxes: MuJoCo Warp collides every world
+with the whole terrain and its broadphase cost grows with the number of terrain geoms, while a
+heightfield costs one geom pair per robot geom whatever its resolution. It is not ONE heightfield for
+the whole map because MuJoCo Warp's float32 heightfield collider degrades with the distance from the
+hfield's centre (NaNs and metre-scale slips at 20-40 m; see docs/terrain.md), so no geom is wider
+than ``TerrainCfg.max_geom_size`` (8 m, one tile).
 
 Heights: ``Terrain.heights[i, j]`` (float32, metres) is the height of grid vertex (i, j) at world
 ``x = -border + i * horizontal_scale``, ``y = -border + j * horizontal_scale``. Between vertices the
@@ -21,8 +25,9 @@ pairs in :class:`TerrainCfg`). ``python -m tron1_env.terrain --table`` prints th
 Directions: "up" and "down" are seen from the spawn point. On ``stairs_up`` and ``slope_up`` the centre
 platform is the lowest point of the tile (a pit, below 0) and a robot climbs when it walks outwards; on
 ``stairs_down`` / ``slope_down`` the platform is the top of a pyramid and the robot descends. Every
-pyramid returns to height 0 at the tile edge, so tiles meet without cliffs (this is legged_gym's
-``pyramid_*_terrain`` geometry; its "stairs up" is also the negative-step pit).
+pyramid returns to height 0 at the tile edge, so it meets the border and other pyramids without a
+cliff (legged_gym's ``pyramid_*_terrain`` geometry; its "stairs up" is also the negative-step pit);
+rough and obstacle tiles end with steps of at most their amplitude.
 
 Extending: a terrain type is a function ``fn(tile, difficulty, rng, cfg) -> None`` that ADDS heights
 into ``tile`` (an ``[n, n]`` float64 array of zeros, ``n = tile_size / horizontal_scale``, index
@@ -71,35 +76,52 @@ class TerrainCfg:
     the parameter ``base + gain * d``.
     """
 
-    type: Literal["plane", "heightfield"] = "plane"  # "plane": flat analytic MuJoCo plane; "heightfield": tiles
-    tile_size: float = 8.0  # side of a square tile; an even multiple of horizontal_scale
-    num_levels: int = 10  # rows (along +x): difficulty levels
-    num_cols: int = 12  # columns (along +y), split among `types` by `proportions`
-    border: float = 5.0  # flat border (height 0) around the grid; a multiple of horizontal_scale
-    horizontal_scale: float = 0.05  # heightfield cell size: 1-cell risers are 73 deg steep for 0.16 m steps
-    vertical_scale: float = 0.005  # quantization of the rough-ground noise only (0: none)
+    type: Literal["plane", "heightfield"] = "plane"
+    """"plane": flat ground, an analytic MuJoCo plane (no tiles); "heightfield": the tile grid below."""
+    tile_size: float = 8.0
+    """Side of a square tile (m); an even multiple of ``horizontal_scale`` (the centre is a vertex)."""
+    num_levels: int = 10
+    """Rows of tiles (along +x): difficulty levels, ``d = level / num_levels``."""
+    num_cols: int = 12
+    """Columns of tiles (along +y), split among ``types`` by ``proportions``."""
+    border: float = 5.0
+    """Flat border at height 0 around the grid (m); a multiple of ``horizontal_scale``."""
+    horizontal_scale: float = 0.05
+    """Heightfield cell size (m). A riser becomes a one-cell ramp: 73 deg for a 0.16 m step at 0.05 m."""
+    vertical_scale: float = 0.005
+    """Quantization of the rough-ground noise (m); 0: none. Other types are exact (MuJoCo hfields are float)."""
     types: list[str] = field(default_factory=lambda: list(DEFAULT_TYPES))
-    proportions: list[float] = field(default_factory=lambda: [1.0] * len(DEFAULT_TYPES))  # normalized
-    seed: int = 0  # tile (l, c) uses np.random.default_rng([seed, l, c])
+    """Terrain type of each group of columns: names in ``TERRAIN_TYPES``."""
+    proportions: list[float] = field(default_factory=lambda: [1.0] * len(DEFAULT_TYPES))
+    """Share of the columns of each type (normalized); columns are grouped by type in this order."""
+    seed: int = 0
+    """Tile (level, col) draws from ``np.random.default_rng([seed, level, col])``."""
+    max_geom_size: float = 8.0
+    """Widest MuJoCo geom of the map (m): cuts fall on tile and border edges. MuJoCo Warp's float32 hfield
+    collider degrades far from an hfield's centre (docs/terrain.md); 0: one hfield for the whole map."""
 
-    # pyramids (slopes, stairs) and obstacles keep a flat square of this side at the tile centre
     platform_size: float = 3.0
-    # slope_*: pyramid with constant grade slope = base + gain * d (rise / run): 0.4 d
+    """Flat square at the centre of pyramid (slope, stairs) and obstacle tiles, where robots spawn (m)."""
     slope: tuple[float, float] = (0.0, 0.4)
-    # stairs_*: riser height = base + gain * d: 0.05 + 0.18 d (0.158 m at level 6)
+    """slope_*: grade (rise / run) of the pyramid faces, ``base + gain * d`` = 0.4 d."""
     stair_height: tuple[float, float] = (0.05, 0.18)
-    stair_tread: float = 0.30  # tread depth, a multiple of horizontal_scale
-    # rough: uniform noise in [-a, a], a = base + gain * d: 0.01 + 0.07 d, drawn on a coarse grid and
-    # bilinearly interpolated, flat on a centre square of `rough_platform_size`, ramped in over `rough_taper`
+    """stairs_*: riser height (m), ``base + gain * d`` = 0.05 + 0.18 d (0.158 m at level 6)."""
+    stair_tread: float = 0.30
+    """stairs_*: tread depth (m), a multiple of ``horizontal_scale``."""
     rough_amplitude: tuple[float, float] = (0.01, 0.07)
-    rough_cell: float = 0.25  # spacing of the coarse noise grid
+    """rough: noise uniform in [-a, a] (m), a = ``base + gain * d`` = 0.01 + 0.07 d."""
+    rough_cell: float = 0.25
+    """rough: spacing of the coarse noise grid, bilinearly interpolated to the cells (m)."""
     rough_platform_size: float = 2.0
+    """rough: flat square at the centre (m)."""
     rough_taper: float = 0.5
-    # obstacles: `obstacle_count` axis-aligned blocks with sides uniform in `obstacle_size`, each of height
-    # +-H or +-H/2 (random), H = base + gain * d: 0.03 + 0.15 d; later blocks overwrite earlier ones
+    """rough: distance over which the noise ramps from 0 at the platform to full amplitude (m)."""
     obstacle_height: tuple[float, float] = (0.03, 0.15)
+    """obstacles: block height H (m), ``base + gain * d`` = 0.03 + 0.15 d; each block is +-H or +-H/2."""
     obstacle_size: tuple[float, float] = (0.5, 1.5)
+    """obstacles: range of the blocks' side lengths (m), uniform."""
     obstacle_count: int = 30
+    """obstacles: blocks per tile (later ones overwrite earlier ones where they overlap)."""
 
     def __post_init__(self) -> None:
         if self.type not in ("plane", "heightfield"):
@@ -196,19 +218,19 @@ def _pyramid_stairs(tile: np.ndarray, difficulty: float, cfg: TerrainCfg, sign: 
 
 @register_terrain_type("slope_up")
 def slope_up_terrain(tile: np.ndarray, difficulty: float, rng: np.random.Generator, cfg: TerrainCfg) -> None:
-    """Inverted pyramid: the platform is the bottom, walking outwards climbs at grade 0.4 d."""
+    """Inverted pyramid: the platform is the bottom, walking outwards climbs at grade ``cfg.slope`` (0.4 d)."""
     _pyramid_slope(tile, difficulty, cfg, -1.0)
 
 
 @register_terrain_type("slope_down")
 def slope_down_terrain(tile: np.ndarray, difficulty: float, rng: np.random.Generator, cfg: TerrainCfg) -> None:
-    """Pyramid: the platform is the top, walking outwards descends at grade 0.4 d."""
+    """Pyramid: the platform is the top, walking outwards descends at grade ``cfg.slope`` (0.4 d)."""
     _pyramid_slope(tile, difficulty, cfg, 1.0)
 
 
 @register_terrain_type("stairs_up")
 def stairs_up_terrain(tile: np.ndarray, difficulty: float, rng: np.random.Generator, cfg: TerrainCfg) -> None:
-    """Pit of square stairs: the platform is the bottom, walking outwards climbs risers of 0.05 + 0.18 d."""
+    """Pit of square stairs: the platform is the bottom, walking outwards climbs ``cfg.stair_height`` risers."""
     _pyramid_stairs(tile, difficulty, cfg, -1.0)
 
 
@@ -243,7 +265,7 @@ def rough_terrain(tile: np.ndarray, difficulty: float, rng: np.random.Generator,
 
 @register_terrain_type("obstacles")
 def obstacles_terrain(tile: np.ndarray, difficulty: float, rng: np.random.Generator, cfg: TerrainCfg) -> None:
-    """Random axis-aligned blocks of height +-H or +-H/2, H = 0.03 + 0.15 d, clear of the platform."""
+    """Random axis-aligned blocks of height +-H or +-H/2 (H = ``cfg.obstacle_height``), clear of the platform."""
     n = tile.shape[0]
     h = cfg.horizontal_scale
     k = cfg.obstacle_count
@@ -334,7 +356,7 @@ class Terrain:
         origin_xy: world (x, y) of vertex (0, 0): ``(-border, -border)``.
         cell_size: vertex spacing (``horizontal_scale``).
         env_origins: ``[num_levels, num_cols, 3]`` float32: tile centre (x, y) and ground height there.
-        tile_types: terrain type name of each column; ``col_type_ids``: its index in ``cfg.types``.
+        tile_types: terrain type name of each column ("plane" for a plane); ``col_type_ids``: index in ``cfg.types``.
         difficulties: ``[num_levels]`` difficulty d of each level.
         platform_radius: ``[num_levels, num_cols]``: half side of the flat square around each origin
             (measured on the heights: the surface is exactly ``env_origins[..., 2]`` for
@@ -344,7 +366,10 @@ class Terrain:
     def __init__(self, cfg: TerrainCfg):
         self.cfg = cfg
         L, C, T = cfg.num_levels, cfg.num_cols, cfg.tile_size
-        self.tile_types, self.col_type_ids = self._column_types(cfg)
+        if cfg.type == "plane":
+            self.tile_types, self.col_type_ids = ["plane"] * C, np.zeros(C, dtype=np.int64)
+        else:
+            self.tile_types, self.col_type_ids = self._column_types(cfg)
         self.difficulties = np.array([cfg.difficulty(l) for l in range(L)])
         centres = (np.arange(L)[:, None] + 0.5) * T, (np.arange(C)[None, :] + 0.5) * T
         self.env_origins = np.zeros((L, C, 3), dtype=np.float32)
@@ -387,7 +412,7 @@ class Terrain:
         ids = np.searchsorted(cum, (np.arange(cfg.num_cols) + 0.5) / cfg.num_cols, side="right")
         ids = np.minimum(ids, len(p) - 1)
         missing = [t for t, pi, k in zip(cfg.types, p, range(len(p))) if pi > 0 and k not in ids]
-        if missing and cfg.type == "heightfield":
+        if missing:
             warnings.warn(f"terrain types {missing} got no column: raise num_cols or their proportions")
         return [cfg.types[k] for k in ids], ids
 
@@ -406,6 +431,32 @@ class Terrain:
         return (-c.border, c.num_levels * c.tile_size + c.border, -c.border, c.num_cols * c.tile_size + c.border)
 
     # ---- MuJoCo -------------------------------------------------------------------------------------
+    def chunks(self) -> list[tuple[int, int, int, int]]:
+        """Vertex ranges ``(i0, i1, j0, j1)`` (inclusive) of the geoms that make up the ground.
+
+        Boundaries fall on the tile edges and the border edges, and no chunk is wider than
+        ``cfg.max_geom_size``; neighbouring chunks share their edge vertices, so together they are exactly
+        the triangulated surface of the whole grid. ``max_geom_size = 0`` gives one chunk (one hfield).
+        """
+        if self.cfg.type == "plane":
+            return []
+        nx, ny = self.heights.shape
+        if self.cfg.max_geom_size <= 0:
+            return [(0, nx - 1, 0, ny - 1)]
+        h, n, b = self.cell_size, self.cfg.cells_per_tile, round(self.cfg.border / self.cell_size)
+        cap = max(1, int(math.floor(self.cfg.max_geom_size / h + 1e-9)))
+
+        def cuts(num_tiles: int, last: int) -> list[int]:
+            edges = sorted({0, b, *(b + k * n for k in range(num_tiles + 1)), last})
+            out = [0]
+            for lo, hi in zip(edges[:-1], edges[1:]):
+                pieces = -(-(hi - lo) // cap)
+                out += [lo + round((hi - lo) * (k + 1) / pieces) for k in range(pieces)]
+            return out
+
+        xs, ys = cuts(self.cfg.num_levels, nx - 1), cuts(self.cfg.num_cols, ny - 1)
+        return [(x0, x1, y0, y1) for x0, x1 in zip(xs[:-1], xs[1:]) for y0, y1 in zip(ys[:-1], ys[1:])]
+
     def add_to_spec(
         self,
         spec: mujoco.MjSpec,
@@ -414,38 +465,47 @@ class Terrain:
         condim: int = 3,
         base: float = 1.0,
         rgba: Sequence[float] = (0.55, 0.55, 0.5, 1.0),
-    ) -> mujoco.MjsGeom:
-        """Add the ground to ``spec.worldbody``: one hfield asset + geom (or a plane), contype 0, conaffinity 1.
+    ) -> list[mujoco.MjsGeom]:
+        """Add the ground to ``spec.worldbody`` (contype 0, conaffinity 1) and return its geoms.
 
-        MuJoCo rescales hfield data to [0, 1] at compile time and puts vertex (c, r) (column c along x,
-        row r along y) at ``geom_pos + (-sx + c dx, -sy + r dy, data * size[2])``. We pass
-        ``(heights - min) / (max - min)`` transposed to row-major [y, x], ``size = (sx, sy, max - min, base)``
-        and ``pos = (centre_x, centre_y, min)``, so world heights equal ``heights`` (negative ones too).
-        ``base`` is the depth of the solid box below the lowest point.
+        A plane terrain is one plane geom ``name``. A heightfield terrain is one geom per :meth:`chunks`
+        entry, named ``f"{name}_{k}"``: an hfield asset + geom, or a box when the chunk is flat (same
+        surface, cheaper analytic collisions). MuJoCo rescales hfield data to [0, 1] at compile time and
+        puts vertex (c, r) (column c along x, row r along y) at
+        ``geom_pos + (-sx + c dx, -sy + r dy, data * size[2])``; we pass ``(heights - min) / (max - min)``
+        transposed to row-major [y, x], ``size = (sx, sy, max - min, base)`` and
+        ``pos = (centre_x, centre_y, min)``, so world heights equal ``heights`` (negative ones too).
+        ``base`` is the depth of the solid below the chunk's lowest point.
         """
-        xmin, xmax, ymin, ymax = self.bounds
         common = dict(contype=0, conaffinity=1, condim=condim, friction=list(friction), rgba=list(rgba))
         if self.cfg.type == "plane":
-            return spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], **common)
-        nx, ny = self.heights.shape
-        lo, hi = float(self.heights.min()), float(self.heights.max())
-        span = hi - lo
-        data = (self.heights.astype(np.float64) - lo) / span if span > 0 else np.zeros_like(self.heights)
-        sx, sy = 0.5 * (nx - 1) * self.cell_size, 0.5 * (ny - 1) * self.cell_size
-        spec.add_hfield(
-            name=name,
-            nrow=ny,
-            ncol=nx,
-            size=[sx, sy, span if span > 0 else 1.0, base],
-            userdata=np.ascontiguousarray(data.T, dtype=np.float32).ravel(),
-        )
-        return spec.worldbody.add_geom(
-            name=name,
-            type=mujoco.mjtGeom.mjGEOM_HFIELD,
-            hfieldname=name,
-            pos=[xmin + sx, ymin + sy, lo],
-            **common,
-        )
+            return [spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], **common)]
+        geoms = []
+        h, (x_org, y_org) = self.cell_size, self.origin_xy
+        for k, (i0, i1, j0, j1) in enumerate(self.chunks()):
+            sub = self.heights[i0 : i1 + 1, j0 : j1 + 1].astype(np.float64)
+            lo, hi = float(sub.min()), float(sub.max())
+            sx, sy = 0.5 * (i1 - i0) * h, 0.5 * (j1 - j0) * h
+            cx, cy = x_org + i0 * h + sx, y_org + j0 * h + sy
+            gname = f"{name}_{k}"
+            if hi == lo:
+                geom = spec.worldbody.add_geom(
+                    name=gname, type=mujoco.mjtGeom.mjGEOM_BOX, size=[sx, sy, base / 2], pos=[cx, cy, lo - base / 2],
+                    **common,
+                )
+            else:
+                spec.add_hfield(
+                    name=gname,
+                    nrow=j1 - j0 + 1,
+                    ncol=i1 - i0 + 1,
+                    size=[sx, sy, hi - lo, base],
+                    userdata=np.ascontiguousarray(((sub - lo) / (hi - lo)).T, dtype=np.float32).ravel(),
+                )
+                geom = spec.worldbody.add_geom(
+                    name=gname, type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=gname, pos=[cx, cy, lo], **common
+                )
+            geoms.append(geom)
+        return geoms
 
     # ---- torch --------------------------------------------------------------------------------------
     def sampler(self, device: torch.device | str = "cpu") -> HeightSampler:
@@ -536,8 +596,8 @@ def level_table(cfg: TerrainCfg | None = None) -> str:
     cfg = cfg or TerrainCfg(type="heightfield")
     n, h = cfg.cells_per_tile, cfg.horizontal_scale
     rows = [
-        "| level | d | stair riser (m) | steps x tread, total rise (m) | slope (rise/run, deg) | slope rise (m) "
-        "| rough noise (+-m) | obstacle height (m) |",
+        "| level | d | stair riser (m) | steps x tread (m), total rise (m) | slope grade (deg) | slope rise (m) "
+        "| rough max abs height (m) (amplitude a) | obstacle height H (m) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     half, plat, tread = n // 2, round(cfg.platform_size / (2 * h)), round(cfg.stair_tread / h)
@@ -558,7 +618,7 @@ def level_table(cfg: TerrainCfg | None = None) -> str:
         rows.append(
             f"| {level} | {d:.1f} | {riser:.3f} | {num_steps} x {cfg.stair_tread:.2f}, {st.max() - st.min():.2f} "
             f"| {grade:.2f} ({math.degrees(math.atan(grade)):.1f}) | {sl.max() - sl.min():.2f} "
-            f"| {rough:.3f} (a = {_lin(cfg.rough_amplitude, d):.3f}) | {obst:.3f} |"
+            f"| {rough:.3f} ({_lin(cfg.rough_amplitude, d):.3f}) | {obst:.3f} |"
         )
     return "\n".join(rows)
 
@@ -584,7 +644,9 @@ def _main() -> None:
         print(f"grid {nx} x {ny} = {nx * ny:,} vertices ({terrain.heights.nbytes / 2**20:.1f} MiB float32), "
               f"cell {terrain.cell_size} m, heights [{terrain.heights.min():.3f}, {terrain.heights.max():.3f}] m")
         print(f"columns: {terrain.tile_types}")
-        print(f"generate {t1 - t0:.2f} s, add_to_spec + compile {t2 - t1:.2f} s, ngeom {model.ngeom}")
+        print(f"generate {t1 - t0:.2f} s, add_to_spec + compile {t2 - t1:.2f} s, ngeom {model.ngeom} "
+              f"({model.nhfield} hfields, {model.ngeom - model.nhfield} flat boxes), "
+              f"largest hfield {model.hfield_nrow.max()} x {model.hfield_ncol.max()}")
 
 
 if __name__ == "__main__":
