@@ -9,7 +9,7 @@ from typing import Any
 import torch
 
 from tron1_env.config import EnvCfg
-from tron1_env.utils.config import ConfigError, dotted_to_nested, from_dict, load_yaml, merge, suggest
+from tron1_env.utils.config import ConfigError, dotted_to_nested, load_yaml, merge, suggest
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "tasks"
 
@@ -44,7 +44,7 @@ def load_cfg(task: str, overrides: dict[str, Any] | None = None) -> EnvCfg:
     spec = task_spec(task)
     cfg = spec.cfg_class()
     if spec.config_file is not None:
-        cfg = from_dict(spec.cfg_class, load_yaml(spec.config_file))
+        cfg = merge(cfg, load_yaml(spec.config_file))
     if overrides:
         cfg = merge(cfg, dotted_to_nested(overrides))
     return cfg

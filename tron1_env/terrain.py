@@ -47,6 +47,8 @@ import mujoco
 import numpy as np
 import torch
 
+from tron1_env.utils.config import ConfigError
+
 __all__ = [
     "TerrainCfg",
     "Terrain",
@@ -125,17 +127,17 @@ class TerrainCfg:
 
     def __post_init__(self) -> None:
         if self.type not in ("plane", "heightfield"):
-            raise ValueError(f"TerrainCfg.type must be 'plane' or 'heightfield', got {self.type!r}")
+            raise ConfigError(f"TerrainCfg.type must be 'plane' or 'heightfield', got {self.type!r}")
         if len(self.types) != len(self.proportions):
-            raise ValueError("TerrainCfg.types and TerrainCfg.proportions must have the same length")
+            raise ConfigError("TerrainCfg.types and TerrainCfg.proportions must have the same length")
         if any(p < 0 for p in self.proportions) or sum(self.proportions) <= 0:
-            raise ValueError("TerrainCfg.proportions must be non-negative and not all zero")
+            raise ConfigError("TerrainCfg.proportions must be non-negative and not all zero")
         if self.num_levels < 1 or self.num_cols < 1:
-            raise ValueError("num_levels and num_cols must be >= 1")
+            raise ConfigError("num_levels and num_cols must be >= 1")
         h = self.horizontal_scale
         n = _cells(self.tile_size, h, "tile_size")
         if n % 2:
-            raise ValueError("tile_size / horizontal_scale must be even (the tile centre must be a vertex)")
+            raise ConfigError("tile_size / horizontal_scale must be even (the tile centre must be a vertex)")
         _cells(self.border, h, "border")
         _cells(self.stair_tread, h, "stair_tread")
 
@@ -151,7 +153,7 @@ class TerrainCfg:
 def _cells(length: float, h: float, what: str) -> int:
     n = round(length / h)
     if abs(n * h - length) > 1e-6 * max(1.0, length):
-        raise ValueError(f"{what} ({length}) must be a multiple of horizontal_scale ({h})")
+        raise ConfigError(f"{what} ({length}) must be a multiple of horizontal_scale ({h})")
     return n
 
 

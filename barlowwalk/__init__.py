@@ -1,0 +1,15 @@
+"""BarlowWalk's workflow: what ``train.py`` and ``play.py`` are made of.
+
+- :mod:`barlowwalk.train_config`: the typed train config of an algo YAML (``configs/algos/<algo>.yaml``)
+- :mod:`barlowwalk.run_config`: a run's whole config (task, algo, env, train), ``--set`` overrides, YAML round trip
+- :mod:`barlowwalk.run_dir`: run directories, finding runs and checkpoints
+- :mod:`barlowwalk.runner`: ``BarlowRunner``, rsl-rl's ``OnPolicyRunner`` with atomic checkpoints and a one-line log
+- :mod:`barlowwalk.checkpoint`: atomic checkpoint writes, reading a checkpoint and the run config it carries
+- :mod:`barlowwalk.console`: the one-line-per-iteration console report (rsl-rl's logger otherwise)
+- :mod:`barlowwalk.evaluate`: ``evaluate(env, policy, num_steps, command)``, the play metrics
+- :mod:`barlowwalk.exporting`: export metadata (joint order, gains, scales, ...) and the ONNX-vs-torch check
+- :mod:`barlowwalk.video`: offscreen MuJoCo video of one robot
+- :mod:`barlowwalk.cli`: the command-line flags shared by ``train.py`` and ``play.py``
+
+Submodules are imported on use: ``import barlowwalk`` imports neither torch nor MuJoCo.
+"""

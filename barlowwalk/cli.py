@@ -1,0 +1,116 @@
+"""Command-line flags of ``train.py`` and ``play.py``, device choice, seeding and error reporting.
+
+Parsing imports neither torch nor MuJoCo, so ``--help`` is instant and ``play.py`` can choose the OpenGL backend
+before MuJoCo is imported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+
+CPU_NUM_ENVS = 64
+"""Envs on the CPU when ``--num_envs`` is not given (the task YAMLs are sized for a GPU)."""
+PLAY_NUM_ENVS = 64
+"""Envs of ``play.py`` when ``--num_envs`` is not given."""
+
+SET_HELP = (
+    "override a config value, repeatable: KEY is env.<EnvCfg path> or train.<train config path>, VALUE is YAML, "
+    "e.g. --set env.rewards.weights.torques=0 --set train.algorithm.learning_rate=1e-3"
+)
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", help="registered task (default: tron1_flat, or the one of --config)")
+    parser.add_argument("--algo", help="algo config in configs/algos/ (default: barlow): barlow, ppo_no_barlow, "
+                        "mlp_history, slr")
+    parser.add_argument("--config", metavar="YAML", help="a run's saved config.yaml to start from (reproduces it)")
+    parser.add_argument("--num_envs", type=int, help="number of parallel envs (env.num_envs)")
+    parser.add_argument("--seed", type=int, help="seed of the env and of torch (env.seed and train.seed)")
+    parser.add_argument("--device", help="torch/warp device, e.g. cuda:0 or cpu (default: the first GPU, else cpu)")
+    parser.add_argument("--log_root", default="logs", help="root of the run directories (default: logs)")
+    parser.add_argument("--load_run", help="run to load: directory name, path, run name, or -1 for the newest")
+    parser.add_argument("--checkpoint", type=int, help="iteration of the checkpoint to load (default: the latest)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
+    parser.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE",
+                        help="import MODULE first (a module that registers your own task or terrain type)")
+
+
+def train_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="train.py", description="Train a TRON1 locomotion policy with rsl-rl (BarlowWalk by default).")
+    _common(parser)
+    parser.add_argument("--max_iterations", type=int, help="learning iterations to run (train.max_iterations)")
+    parser.add_argument("--run_name", help="suffix of the run directory (train.run_name)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from a checkpoint (--load_run, --checkpoint) in a new run directory; its "
+                        "config.yaml is the base config unless --config is given")
+    return parser
+
+
+def play_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="play.py", description="Evaluate a trained policy, print its metrics, export it, optionally film it.")
+    _common(parser)
+    parser.add_argument("--policy", metavar="FILE.pt",
+                        help="play this checkpoint file instead of a run's (e.g. resources/policies/<file>.pt)")
+    parser.add_argument("--command", type=float, nargs=3, default=[0.5, 0.0, 0.0], metavar=("VX", "VY", "YAW"),
+                        help="velocity command of every env: m/s forward, m/s left, rad/s (default: 0.5 0 0)")
+    parser.add_argument("--num_steps", type=int, help="policy steps to run (default: one full episode)")
+    parser.add_argument("--video", metavar="OUT.mp4", help="film env 0 with a tracking camera (offscreen)")
+    parser.add_argument("--export_dir", help="where to export the policy (default: exported/ beside the checkpoint)")
+    parser.add_argument("--no_export", action="store_true", help="do not export the policy")
+    return parser
+
+
+@contextlib.contextmanager
+def exit_on_config_error():
+    """Turn a :class:`~tron1_env.utils.config.ConfigError` into ``error: <message>`` on stderr and exit code 2."""
+    from tron1_env.utils.config import ConfigError
+
+    try:
+        yield
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
+def resolve_device(requested: str | None) -> str:
+    """``requested``, or the first GPU if there is one, else ``"cpu"``."""
+    import torch
+    from tron1_env.utils.config import ConfigError
+
+    if requested is None:
+        return "cuda:0" if torch.cuda.is_available() else "cpu"
+    if requested.startswith("cuda") and not torch.cuda.is_available():
+        raise ConfigError(f"--device {requested}: torch sees no GPU here; use --device cpu.")
+    return requested
+
+
+def sets_key(assignments: list[str], key: str) -> bool:
+    """Whether one of the ``--set`` assignments sets ``key``."""
+    return any(a.split("=", 1)[0].strip() == key for a in assignments)
+
+
+def configure_cpu_threads(device: str) -> None:
+    """On the CPU, one torch thread unless ``OMP_NUM_THREADS`` says otherwise: the small RL batches gain nothing
+    from more, and torch's spinning worker threads compete with the simulation (10x slower updates on 2 cores)."""
+    import os
+
+    import torch
+
+    if device == "cpu" and "OMP_NUM_THREADS" not in os.environ:
+        torch.set_num_threads(1)
+
+
+def seed_everything(seed: int) -> None:
+    """Seed Python's, numpy's and torch's generators."""
+    import random
+
+    import numpy as np
+    import torch
+
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)

@@ -1,0 +1,84 @@
+"""Run directories: ``<log_root>/<task>/<YYYY-mm-dd_HH-MM-SS>[_<run_name>]/``, and the runs and checkpoints in them.
+
+A run directory holds ``config.yaml`` (the resolved run config), TensorBoard event files, ``model_<it>.pt``
+checkpoints, ``git/`` (the code state rsl-rl records) and, after ``play.py``, ``exported/``.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from datetime import datetime
+from pathlib import Path
+
+from tron1_env.utils.config import ConfigError, suggest
+
+TIME_FORMAT = "%Y-%m-%d_%H-%M-%S"
+CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
+CONFIG_FILE = "config.yaml"
+
+
+def new_run_dir(log_root: str | Path, task: str, run_name: str = "") -> Path:
+    """Create and return a fresh run directory (waits for the next second if the name is taken)."""
+    parent = Path(log_root) / task
+    parent.mkdir(parents=True, exist_ok=True)
+    for _ in range(3):
+        name = datetime.now().strftime(TIME_FORMAT) + (f"_{run_name}" if run_name else "")
+        try:
+            (parent / name).mkdir()
+            return parent / name
+        except FileExistsError:
+            time.sleep(1.0)
+    raise FileExistsError(f"Could not create a new run directory in {parent}.")
+
+
+def checkpoints(run_dir: Path) -> dict[int, Path]:
+    """``{iteration: path}`` of the ``model_<it>.pt`` files in ``run_dir``."""
+    found = {}
+    for path in Path(run_dir).iterdir():
+        match = CHECKPOINT.match(path.name)
+        if match:
+            found[int(match.group(1))] = path
+    return dict(sorted(found.items()))
+
+
+def list_runs(log_root: str | Path, task: str) -> list[Path]:
+    """Runs of ``task`` that hold a checkpoint, oldest first (names start with their start time)."""
+    parent = Path(log_root) / task
+    if not parent.is_dir():
+        return []
+    runs = [p for p in parent.iterdir() if p.is_dir() and checkpoints(p)]
+    return sorted(runs, key=lambda p: (p.name[: len("YYYY-mm-dd_HH-MM-SS")], p.stat().st_mtime))
+
+
+def find_run(log_root: str | Path, task: str, load_run: str | None = None) -> Path:
+    """The run ``load_run`` of ``task``: ``None`` or ``-1`` for the newest, else a run directory's name, a path to
+    one, or a run name (the newest run whose directory ends in ``_<load_run>``)."""
+    runs = list_runs(log_root, task)
+    where = Path(log_root) / task
+    if load_run in (None, "-1"):
+        if not runs:
+            raise ConfigError(
+                f"No run with a checkpoint in {where}/: train one first (python train.py --task {task})."
+            )
+        return runs[-1]
+    if Path(load_run).is_dir() and checkpoints(Path(load_run)):
+        return Path(load_run)
+    by_name = [r for r in runs if r.name == load_run] or [r for r in runs if r.name.endswith(f"_{load_run}")]
+    if by_name:
+        return by_name[-1]
+    names = [r.name for r in runs]
+    hint = suggest(load_run, names) if names else " There are no runs with checkpoints there."
+    raise ConfigError(f"No run '{load_run}' in {where}/.{hint}")
+
+
+def find_checkpoint(run_dir: Path, checkpoint: int | None = None) -> Path:
+    """``model_<checkpoint>.pt`` of ``run_dir``; ``None`` or ``-1``: the latest."""
+    found = checkpoints(run_dir)
+    if not found:
+        raise ConfigError(f"{run_dir} holds no checkpoint (model_<iteration>.pt).")
+    if checkpoint in (None, -1):
+        return found[max(found)]
+    if checkpoint not in found:
+        raise ConfigError(f"{run_dir} has no model_{checkpoint}.pt. Checkpoints: {', '.join(map(str, found))}.")
+    return found[checkpoint]

@@ -1,0 +1,62 @@
+"""``BarlowRunner``: rsl-rl's ``OnPolicyRunner`` with what the workflow needs, and nothing copied from it.
+
+- Checkpoints are written atomically and carry the run config and the learning rate (:mod:`barlowwalk.checkpoint`).
+- ``load`` continues counting after the checkpoint's iteration: ``model_1.pt`` resumes at iteration 2, so a resumed
+  run's checkpoints continue the numbering. rsl-rl's ``PPO.load`` restores the optimizer, and with it the
+  (adaptive) learning rate in ``alg.learning_rate`` and the optimizer's parameter groups.
+- The console shows one line per iteration (:class:`~barlowwalk.console.OneLineLogger`).
+- The code state rsl-rl stores in ``<run>/git/`` is this repository's.
+- The log directory can be given after construction (:meth:`set_log_dir`), so nothing is written before the env,
+  the models and the checkpoint have all loaded.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rsl_rl.runners import OnPolicyRunner
+
+from barlowwalk.checkpoint import atomic_save
+from barlowwalk.console import OneLineLogger
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+class BarlowRunner(OnPolicyRunner):
+    """``OnPolicyRunner(env, train_cfg, log_dir, device)`` plus ``run_config``, the run's config tree (stored in
+    every checkpoint)."""
+
+    def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu", run_config: dict | None = None):
+        super().__init__(env, train_cfg, log_dir, device)
+        self.run_config = run_config
+        self.logger.__class__ = OneLineLogger
+        self.logger.git_status_repos = [str(REPO_ROOT)]
+
+    @classmethod
+    def build(cls, run, device: str) -> "BarlowRunner":
+        """The env of a :class:`~barlowwalk.run_config.RunConfig` on ``device`` and a runner for it (``.env``)."""
+        import tron1_env
+
+        from barlowwalk.train_config import train_dict
+
+        env = tron1_env.make(run.task, cfg=run.env, device=device)
+        return cls(env, train_dict(run.train), None, device, run.to_dict())
+
+    def set_log_dir(self, log_dir: str | Path) -> None:
+        """Where ``learn`` writes TensorBoard events and checkpoints."""
+        self.logger.log_dir = str(log_dir)
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        """rsl-rl's checkpoint dict, written atomically, with ``infos = {"config", "learning_rate", **infos}``."""
+        saved = self.alg.save()
+        saved["iter"] = self.current_learning_iteration
+        saved["infos"] = {"config": self.run_config, "learning_rate": self.alg.learning_rate, **(infos or {})}
+        atomic_save(saved, path)
+        self.logger.save_model(path, self.current_learning_iteration)
+
+    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
+        """rsl-rl's ``load``; then the next ``learn`` starts at the iteration after the checkpoint's."""
+        infos = super().load(path, load_cfg, strict, map_location)
+        if load_cfg is None or load_cfg.get("iteration"):
+            self.current_learning_iteration += 1
+        return infos

@@ -1,0 +1,248 @@
+"""End to end through the real command line: ``train.py`` and ``play.py`` as subprocesses, on the CPU.
+
+Four subprocesses in all (each pays Python + warp start-up): train, resume, play (+ export, + video when the
+machine can render), and a bad ``--set``. The rest are in-process checks of the same config machinery.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import importlib.util
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+TRAIN_ARGS = ["--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "2", "--set", "train.save_interval=1"]
+
+
+def run_cli(script: str, *args: str, expect_ok: bool = True) -> subprocess.CompletedProcess:
+    proc = subprocess.run(
+        [sys.executable, str(REPO / script), *args], cwd=REPO, capture_output=True, text=True, timeout=900
+    )
+    if expect_ok and proc.returncode != 0:
+        pytest.fail(f"{script} {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
+    return proc
+
+
+def can_render_video() -> bool:
+    has_gl = ctypes.util.find_library("OSMesa") is not None or Path("/dev/nvidia0").exists()
+    return has_gl and importlib.util.find_spec("imageio_ffmpeg") is not None
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """One 2-iteration training run: ``(log_root, run_dir, completed process)``."""
+    log_root = tmp_path_factory.mktemp("logs")
+    proc = run_cli("train.py", *TRAIN_ARGS, "--log_root", str(log_root), "--run_name", "first")
+    (run_dir,) = (log_root / "tron1_flat").iterdir()
+    return log_root, run_dir, proc
+
+
+def scalar_tags(run_dir: Path) -> set[str]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run_dir))
+    acc.Reload()
+    return set(acc.Tags()["scalars"])
+
+
+def test_train_writes_run_directory(trained):
+    _, run_dir, proc = trained
+    assert re.fullmatch(r"\d{4}-\d\d-\d\d_\d\d-\d\d-\d\d_first", run_dir.name)
+    assert (run_dir / "model_0.pt").is_file() and (run_dir / "model_1.pt").is_file()
+    assert not list(run_dir.glob(".*tmp")), "no temporary checkpoint left behind"
+    saved = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert set(saved) == {"task", "algo", "imports", "env", "train"}
+    assert saved["task"] == "tron1_flat" and saved["algo"] == "barlow" and saved["env"]["num_envs"] == 8
+    # One line per iteration: iteration, reward, episode length, steps/s, ETA.
+    lines = [line for line in proc.stdout.splitlines() if re.match(r"\[\d/2\]", line)]
+    assert len(lines) == 2 and all("steps/s" in line and "ETA" in line for line in lines)
+    tags = scalar_tags(run_dir)
+    for tag in ("Train/mean_reward", "Loss/learning_rate", "Loss/barlow", "Loss/barlow_on_diag",
+                "Loss/barlow_off_diag", "Metrics/lin_vel_error", "Metrics/ang_vel_error",
+                "Episode_Reward/tracking_lin_vel"):
+        assert tag in tags
+
+
+def test_saved_config_reproduces_the_run(trained):
+    from barlowwalk import run_config
+    from barlowwalk.checkpoint import read_checkpoint, saved_run_config
+
+    _, run_dir, _ = trained
+    saved = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert run_config.resolve(config=run_dir / "config.yaml").to_dict() == saved
+    assert saved_run_config(read_checkpoint(run_dir / "model_1.pt")) == saved
+
+
+def test_resume_continues_iterations_and_learning_rate(trained):
+    from barlowwalk.checkpoint import read_checkpoint
+
+    log_root, first_run, _ = trained
+    proc = run_cli("train.py", "--resume", "--log_root", str(log_root), "--load_run", "first",
+                   "--num_envs", "8", "--max_iterations", "1", "--run_name", "resumed")
+    last = read_checkpoint(first_run / "model_1.pt")
+    lr = last["optimizer_state_dict"]["param_groups"][0]["lr"]
+    assert f"at iteration 2, learning rate {lr:.6g}." in proc.stdout
+    (resumed,) = (log_root / "tron1_flat").glob("*_resumed")
+    assert (resumed / "model_2.pt").is_file() and read_checkpoint(resumed / "model_2.pt")["iter"] == 2
+    assert "[3/3]" in proc.stdout
+
+
+def test_play_prints_metrics_exports_and_onnx_matches_torch(trained):
+    import onnxruntime
+
+    from barlowwalk import run_config
+    from barlowwalk.runner import BarlowRunner
+
+    log_root, run_dir, _ = trained
+    video = log_root / "play.mp4"
+    extra = ["--video", str(video)] if can_render_video() else []
+    proc = run_cli("play.py", "--task", "tron1_flat", "--log_root", str(log_root), "--load_run", run_dir.name,
+                   "--num_envs", "4", "--num_steps", "20", *extra)
+    for label in ("episode length", "lin vel error", "yaw rate error", "falls", "distance"):
+        assert label in proc.stdout
+    assert "model_1.pt" in proc.stdout  # the latest checkpoint of that run
+    if extra:
+        assert video.stat().st_size > 0 and "(20 frames)" in proc.stdout
+    onnx_path = run_dir / "exported" / "policy.onnx"
+    assert onnx_path.is_file() and (run_dir / "exported" / "policy.pt").is_file()
+
+    # The exported ONNX graph, run by ONNX Runtime, against the checkpoint's torch actor on real observations.
+    run = run_config.resolve(config=run_dir / "config.yaml", flags={"env.num_envs": 3})
+    runner = BarlowRunner.build(run, "cpu")
+    runner.load(str(run_dir / "model_1.pt"), load_cfg={"actor": True})
+    actor = runner.get_inference_policy("cpu")
+    obs = runner.env.get_observations()
+    session = onnxruntime.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    feeds = {"policy": obs["policy"].numpy(), "history": obs["history"].numpy(),
+             "h_in": np.zeros([1, 3, 64], np.float32)}
+    onnx_actions = session.run(["actions"], feeds)[0]
+    with torch.inference_mode():
+        torch_actions = actor(obs).numpy()
+    np.testing.assert_allclose(onnx_actions, torch_actions, atol=1e-5)
+
+
+def test_bad_set_key_fails_naming_the_key_and_writes_nothing(tmp_path):
+    proc = run_cli("train.py", "--log_root", str(tmp_path / "logs"), "--max_iterations", "1",
+                   "--set", "env.rewards.wieghts.torques=0", expect_ok=False)
+    assert proc.returncode == 2
+    assert "env.rewards.wieghts" in proc.stderr and "'weights'" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "logs").exists()
+
+
+# ------------------------------------------------------------------------------------------------------------
+# In process: the config tree, its errors, evaluate(), the README.
+# ------------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"task": "tron1_flt"}, "Unknown task 'tron1_flt'. Did you mean 'tron1_flat'"),
+        ({"algo": "barlw"}, "Unknown algo 'barlw'. Did you mean 'barlow'"),
+        ({"sets": ["train.num_step_per_env=8"]}, "'train.num_step_per_env'. Did you mean 'num_steps_per_env'"),
+        ({"sets": ["train.algorithm.learnig_rate=1e-3"]}, "'train.algorithm.learnig_rate' for BarlowPPO"),
+        ({"sets": ["train.actor.hiden_dims=[8]"]}, "Did you mean 'hidden_dims'"),
+        ({"sets": ["train.algorithm.gamma=fast"]}, "'train.algorithm.gamma' must be a number"),
+        ({"sets": ["rewards.weights.torques=0"]}, "must start with 'env.' or 'train.'"),
+    ],
+)
+def test_config_errors_name_the_key_and_the_closest_choices(kwargs, message):
+    from tron1_env.utils.config import ConfigError
+
+    from barlowwalk import run_config
+
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        run_config.resolve(**kwargs)
+
+
+def test_set_scheme_and_algo_env_overrides():
+    from barlowwalk import run_config
+    from barlowwalk.train_config import list_algos
+
+    assert {"barlow", "ppo_no_barlow", "mlp_history", "slr"} <= set(list_algos())
+    run = run_config.resolve(algo="slr", sets=[
+        "env.rewards.weights.torques=0", "train.algorithm.learning_rate=1e-3",
+        "train.actor.distribution_cfg.init_std=0.5",
+    ])
+    assert run.env.observations.slr_history  # the slr YAML's env_overrides
+    assert run.env.rewards.weights["torques"] == 0.0 and "tracking_lin_vel" in run.env.rewards.weights
+    assert run.train.algorithm["learning_rate"] == 1e-3
+    assert run.train.actor["distribution_cfg"] == {**run_config.from_yamls("tron1_flat", "slr").train.actor[
+        "distribution_cfg"], "init_std": 0.5}
+
+
+def test_evaluate_metrics_under_a_fixed_command():
+    import tron1_env
+
+    from barlowwalk.evaluate import command_overrides, evaluate
+
+    command = [0.4, 0.0, 0.2]
+    env = tron1_env.make("tron1_flat", num_envs=4, device="cpu", **command_overrides(command))
+    metrics = evaluate(env, lambda obs: torch.zeros(env.num_envs, env.num_actions), 12, command)
+    assert metrics["num_envs"] == 4 and metrics["num_steps"] == 12
+    assert 0.0 < metrics["episode_length"] <= 1.0 and metrics["falls"] >= 0
+    assert metrics["lin_vel_error"] > 0.0 and metrics["yaw_rate_error"] >= 0.0 and metrics["distance"] >= 0.0
+    with pytest.raises(ValueError, match="command_overrides"):
+        evaluate(env, lambda obs: torch.zeros(4, env.num_actions), 1, [1.0, 0.0, 0.0])
+
+
+def readme_examples() -> dict[str, str]:
+    """The files README.md shows under ``<!-- example: NAME -->`` markers."""
+    text = (REPO / "README.md").read_text()
+    return dict(re.findall(r"<!-- example: (\S+) -->\s*```\w*\n(.*?)```", text, flags=re.S))
+
+
+def test_readme_custom_task_example(tmp_path, monkeypatch):
+    import tron1_env
+
+    from barlowwalk import run_config
+
+    examples = readme_examples()
+    assert {"my_tasks.py", "tron1_forward.yaml"} <= set(examples)
+    for name, text in examples.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        run = run_config.resolve(task="tron1_forward", imports=["my_tasks"], flags={"env.num_envs": 2})
+        assert run.env.rewards.weights["forward_speed"] == 0.5
+        assert "tracking_lin_vel" in run.env.rewards.weights  # the YAML adds a term, the others stay
+        env = tron1_env.make(run.task, cfg=run.env, device="cpu")
+        _, _, _, extras = env.step(torch.zeros(2, env.num_actions))
+        assert "Episode_Reward/forward_speed" in extras["episode"]
+    finally:
+        tron1_env.TASKS.pop("tron1_forward", None)
+        sys.modules.pop("my_tasks", None)
+
+
+def test_readme_quick_start_is_what_ci_runs():
+    ci = (REPO / ".ci" / "run").read_text()
+    readme = (REPO / "README.md").read_text()
+    commands = [line for line in ci.splitlines() if line.startswith("python3 -m venv")]
+    assert commands, ".ci/run must run the README's quick-start command"
+    for command in commands:
+        assert command in readme
+
+
+def test_play_policy_file_outside_a_run_directory(trained, tmp_path, capsys):
+    """``play.py --policy FILE.pt`` (in process: play's main() itself), from a checkpoint copied out of its run."""
+    import importlib.util
+    import shutil
+
+    _, run_dir, _ = trained
+    policy = tmp_path / "policies" / "walker.pt"
+    policy.parent.mkdir()
+    shutil.copy(run_dir / "model_1.pt", policy)
+    spec = importlib.util.spec_from_file_location("play_script", REPO / "play.py")
+    play = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(play)
+    play.main(["--policy", str(policy), "--num_envs", "2", "--num_steps", "5", "--command", "0.3", "0", "0"])
+    out = capsys.readouterr().out
+    assert "Evaluation: 2 envs x 5 steps" in out and "distance" in out
+    assert (policy.parent / "exported" / "policy.onnx").is_file()

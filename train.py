@@ -1,0 +1,92 @@
+"""Train a TRON1 locomotion policy: ``python train.py --task tron1_flat [--algo barlow] [--set KEY=VALUE ...]``.
+
+Writes ``<log_root>/<task>/<YYYY-mm-dd_HH-MM-SS>[_<run_name>]/``: ``config.yaml`` (the resolved run config;
+``python train.py --config <run>/config.yaml`` reproduces the run), TensorBoard events, and ``model_<it>.pt``
+every ``train.save_interval`` iterations and at the end. Nothing is written until the config, the env, the models
+and (with ``--resume``) the checkpoint have all loaded. ``python train.py --help`` lists the flags.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from barlowwalk.cli import exit_on_config_error, train_parser
+
+
+def resume_source(args):
+    """``(base config, checkpoint)``: ``--config`` and no checkpoint, or with ``--resume`` the checkpoint to load
+    and (unless ``--config`` is given) its run's ``config.yaml``."""
+    from tron1_env.utils.config import ConfigError, load_yaml
+
+    from barlowwalk.run_config import DEFAULT_TASK
+    from barlowwalk.run_dir import CONFIG_FILE, find_checkpoint, find_run
+
+    if not args.resume:
+        if args.load_run is not None or args.checkpoint is not None:
+            raise ConfigError("--load_run and --checkpoint choose what --resume continues from: add --resume.")
+        return args.config, None
+    task = args.task or (load_yaml(args.config).get("task") if args.config else DEFAULT_TASK)
+    run_dir = find_run(args.log_root, task, args.load_run)
+    checkpoint = find_checkpoint(run_dir, args.checkpoint)
+    if args.config is None and (run_dir / CONFIG_FILE).is_file():
+        return run_dir / CONFIG_FILE, checkpoint
+    return args.config, checkpoint
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = train_parser().parse_args(argv)
+    with exit_on_config_error():
+        from tron1_env.utils.config import ConfigError
+
+        from barlowwalk import cli, run_config
+        from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
+        from barlowwalk.runner import BarlowRunner
+
+        device = cli.resolve_device(args.device)
+        cli.configure_cpu_threads(device)
+        run_config.import_modules(args.imports)
+        config, checkpoint = resume_source(args)
+
+        # On the CPU a task YAML's GPU-sized num_envs gives way to a small default; a saved config keeps its own.
+        num_envs = args.num_envs
+        small_cpu_default = (device == "cpu" and num_envs is None and config is None
+                             and not cli.sets_key(args.set, "env.num_envs"))
+        if small_cpu_default:
+            num_envs = cli.CPU_NUM_ENVS
+        run = run_config.resolve(
+            task=args.task,
+            algo=args.algo,
+            config=config,
+            sets=args.set,
+            imports=args.imports,
+            flags={
+                "env.num_envs": num_envs,
+                "env.seed": args.seed,
+                "train.seed": args.seed,
+                "train.max_iterations": args.max_iterations,
+                "train.run_name": args.run_name,
+            },
+        )
+        if run.train.max_iterations < 1:
+            raise ConfigError("train.max_iterations (--max_iterations) must be at least 1.")
+        if small_cpu_default:
+            print(f"Running on the CPU with {num_envs} envs (no GPU in use; --num_envs N for more).")
+
+        cli.seed_everything(run.train.seed)
+        runner = BarlowRunner.build(run, device)
+        if checkpoint is not None:
+            runner.load(str(checkpoint), map_location=device)
+            print(f"Resuming {checkpoint} at iteration {runner.current_learning_iteration}, "
+                  f"learning rate {runner.alg.learning_rate:.6g}.")
+
+        run_dir = new_run_dir(args.log_root, run.task, run.train.run_name)
+        run.save(run_dir / CONFIG_FILE)
+        runner.set_log_dir(run_dir)
+        print(f"Training {run.task} with {run.algo} on {device}: {run.env.num_envs} envs, "
+              f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
+    runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
+    print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
