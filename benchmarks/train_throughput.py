@@ -16,14 +16,13 @@ import json
 import time
 
 import torch
-from rsl_rl.runners import OnPolicyRunner
-
 import tron1_env
-from barlowwalk.train_config import load_train_cfg
+from barlowwalk.run_config import resolve
+from barlowwalk.runner import BarlowRunner
 from env_throughput import measure  # this folder is on sys.path when run as a script
 
 
-class _TimedRunner(OnPolicyRunner):
+class _TimedRunner(BarlowRunner):
     """rsl-rl's runner with its per-iteration collection and learning times recorded."""
 
     def __init__(self, *args, **kwargs) -> None:
@@ -40,11 +39,9 @@ class _TimedRunner(OnPolicyRunner):
 
 def train_throughput(task: str, algo: str, num_envs: int, iterations: int, warmup: int, device: str,
                      profile: str | None = None) -> dict:
-    train_cfg, env_overrides = load_train_cfg(algo)
-    env = tron1_env.make(task, num_envs=num_envs, device=device, **env_overrides)
-    cfg = train_cfg.to_runner_dict()
-    cfg["logger"] = "tensorboard"
-    runner = _TimedRunner(env, cfg, log_dir=None, device=str(env.device))
+    run = resolve(task=task, algo=algo, flags={"env.num_envs": num_envs})
+    runner = _TimedRunner.build(run, device)  # no log dir: nothing is written
+    env, cfg = runner.env, runner.cfg
     runner.learn(warmup)
     if env.device.type == "cuda":
         torch.cuda.synchronize(env.device)
