@@ -5,8 +5,10 @@
 Builds the task with generous buffers, puts the envs on every tile (each level of each terrain type, the
 terrain curriculum off so they stay there), steps random actions (Gaussian, like a fresh policy, with falls
 and resets) and records after EVERY physics substep the contacts of each world (``d.contact.worldid``) and
-its constraint rows (``d.nefc``). Prints the maxima per terrain type as JSON. Runs on any device (CPU is fine:
-it reads the counts on the host after each substep).
+its constraint rows (``d.nefc``). With ``--anywhere`` (the default) every (re)started robot is moved to a
+random point of its tile, standing on the features (steps, block edges, slopes) rather than on the flat
+platform. Prints the maxima per terrain type as JSON. Runs on any device (CPU is fine: it reads the counts
+on the host after each substep).
 """
 
 from __future__ import annotations
@@ -20,7 +22,21 @@ import torch
 import tron1_env
 
 
-def measure(task: str, num_envs: int, steps: int, device: str, action_std: float = 1.0, **overrides) -> dict:
+def place_anywhere(env, mask: torch.Tensor, generator: torch.Generator) -> None:
+    """Move the robots in ``mask`` to a random point of their tile, the soles just above the highest ground
+    within 0.3 m (the robots keep their reset pose, yaw and velocity)."""
+    n, half = env.num_envs, env.cfg.terrain.tile_size / 2 - 0.3
+    xy = env.env_origins[:, 0:2] + (torch.rand(n, 2, device=env.device, generator=generator) * 2 - 1) * half
+    ring = torch.stack(torch.meshgrid(*[torch.linspace(-0.3, 0.3, 7, device=env.device)] * 2, indexing="ij"), -1)
+    ground = env.ground.sample(xy[:, None, None, :] + ring).amax(dim=(1, 2))
+    qpos = env.sim.qpos
+    qpos[:, 0:2] = torch.where(mask[:, None], xy, qpos[:, 0:2])
+    qpos[:, 2] = torch.where(mask, ground + env.cfg.robot.init_base_height, qpos[:, 2])
+
+
+def measure(
+    task: str, num_envs: int, steps: int, device: str, action_std: float = 1.0, anywhere: bool = True, **overrides
+) -> dict:
     overrides = {"sim.nconmax": 128, "sim.njmax": 512, "curriculum.terrain.enabled": False, **overrides}
     env = tron1_env.make(task, num_envs=num_envs, device=device, **overrides)
     curriculum = env.terrain_curriculum
@@ -48,11 +64,15 @@ def measure(task: str, num_envs: int, steps: int, device: str, action_std: float
     sim._substeps = substeps
     sim.cfg.graph_capture = False
     generator = torch.Generator(device=env.device).manual_seed(0)
+    if anywhere:
+        place_anywhere(env, torch.ones(n, dtype=torch.bool, device=env.device), generator)
     falls = 0
     overflow = 0
     for _ in range(steps):
         actions = action_std * torch.randn(n, env.num_actions, device=env.device, generator=generator)
         _, _, dones, extras = env.step(actions)
+        if anywhere:
+            place_anywhere(env, dones, generator)
         falls += int(dones.sum())
         overflow += int(extras["episode"]["Sim/overflow_worlds"])
     per_type = {
@@ -64,6 +84,7 @@ def measure(task: str, num_envs: int, steps: int, device: str, action_std: float
         "num_envs": n,
         "steps": steps,
         "action_std": action_std,
+        "anywhere": anywhere,
         "resets": falls,
         "overflow_world_steps": overflow,
         "max_contacts_per_world": int(max_con.max()),
@@ -79,9 +100,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--action_std", type=float, nargs="+", default=[1.0])
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--platform", action="store_true", help="spawn on the tile platforms (no --anywhere)")
     args = parser.parse_args()
     for std in args.action_std:
-        print(json.dumps(measure(args.task, args.num_envs, args.steps, args.device, std)))
+        result = measure(args.task, args.num_envs, args.steps, args.device, std, not args.platform)
+        print(json.dumps(result), flush=True)
 
 
 if __name__ == "__main__":

@@ -219,6 +219,19 @@ def test_commands_resample_from_ranges_with_standing_share():
     assert 0.18 < standing < 0.32
 
 
+def test_commands_resample_every_resampling_time(env):
+    env._reset(torch.ones(N, dtype=torch.bool))
+    period = round(env.cfg.commands.resampling_time / env.dt)
+    env.episode_length_buf[:] = torch.tensor([period - 1, period - 2, 2 * period - 1, 3])
+    env.commands[:] = 5.0  # outside every range: any new draw differs
+    before = env.commands.clone()
+    _, _, dones, _ = env.step(torch.zeros(N, 8))
+    assert not dones.any()
+    changed = (env.commands != before).any(dim=1)
+    assert changed[0] and changed[2], "envs whose clock reached a resampling time draw a new command"
+    assert not changed[1] and not changed[3]
+
+
 def test_seeding_reproduces_rollouts():
     def rollout(seed):
         env = tron1_env.make("tron1_flat", num_envs=2, device="cpu", seed=seed)

@@ -187,6 +187,7 @@ class LeggedRobot(VecEnv):
         """Apply ``actions`` [N, num_actions] for one policy step; reset done envs in place."""
         self.actions.copy_(actions.clamp(-self.cfg.observations.clip, self.cfg.observations.clip))
         self.sim.ctrl.copy_(self.default_joint_pos + self.cfg.robot.action_scale * self.actions)
+        self._pre_physics_step()
         self.sim.step()
         self.episode_length_buf += 1
 
@@ -197,7 +198,9 @@ class LeggedRobot(VecEnv):
         dones = self.reset_buf.clone()
         time_outs = self.time_out_buf.clone()
         extras = {"time_outs": time_outs, "episode": self._episode_log(dones)}
-        self._reset(dones)
+        self._reset(dones)  # also draws the reset envs' first command
+        resample_steps = max(1, round(self.cfg.commands.resampling_time / self.dt))
+        self._resample_commands((self.episode_length_buf % resample_steps == 0) & (self.episode_length_buf > 0))
         self.obs = self._compute_observations(dones)
         return self.obs, rewards, dones, extras
 
@@ -257,10 +260,12 @@ class LeggedRobot(VecEnv):
         self.reset_buf = self.fall_buf | self.time_out_buf
 
     def _compute_rewards(self) -> torch.Tensor:
-        """Sum of ``weight * dt * term`` [N]; blown-up envs get 0 (their state is meaningless)."""
+        """Sum of ``weight * dt * term`` [N]; blown-up envs get 0 (their state is meaningless), also in the
+        episode sums, so that one NaN world cannot poison the logged means or the curricula that read them."""
         total = torch.zeros(self.num_envs, device=self.device)
         for name, function in self.reward_functions.items():
             term = function() * self.reward_scales[name]
+            term = torch.where(self.blowup_buf | ~torch.isfinite(term), torch.zeros_like(term), term)
             total += term
             self.episode_sums[name] += term
         if self.cfg.rewards.only_positive_rewards:
@@ -283,8 +288,10 @@ class LeggedRobot(VecEnv):
             last = self.last_episode_sums[name]
             last.copy_(torch.where(dones, episode_sum / self.cfg.episode_length_s, last))
             log[f"Episode_Reward/{name}"] = last.clone()
-        log["Metrics/lin_vel_error"] = (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
-        log["Metrics/ang_vel_error"] = (self.commands[:, 2] - self.base_ang_vel[:, 2]).abs()
+        lin_vel_error = (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
+        ang_vel_error = (self.commands[:, 2] - self.base_ang_vel[:, 2]).abs()
+        log["Metrics/lin_vel_error"] = torch.where(self.blowup_buf, torch.zeros_like(lin_vel_error), lin_vel_error)
+        log["Metrics/ang_vel_error"] = torch.where(self.blowup_buf, torch.zeros_like(ang_vel_error), ang_vel_error)
         log["Episode_Termination/fall"] = (self.fall_buf & ~self.time_out_buf).float().mean()
         log["Episode_Termination/time_out"] = self.time_out_buf.float().mean()
         log["Sim/blowups"] = self.blowup_buf.float().sum()
@@ -296,6 +303,7 @@ class LeggedRobot(VecEnv):
     # ------------------------------------------------------------------------------------------------
     def _reset(self, mask: torch.Tensor) -> None:
         """Reset the envs where ``mask`` [N] is true, in place and without host synchronisation."""
+        self._before_reset(mask)
         self.sim.reset(mask)
         qpos, qvel = self._initial_state()
         m = mask.unsqueeze(1)
@@ -309,6 +317,26 @@ class LeggedRobot(VecEnv):
         for episode_sum in self.episode_sums.values():
             episode_sum.masked_fill_(mask, 0.0)
         self._resample_commands(mask)
+        self._after_reset(mask)
+
+    # Hooks for tasks (no-ops here; see tron1_env/tasks/rough.py).
+    def _pre_physics_step(self) -> None:
+        """Called in :meth:`step` after the PD targets are set, right before the physics (e.g. pushes)."""
+
+    def _before_reset(self, mask: torch.Tensor) -> None:
+        """Called first in :meth:`_reset`, while the envs in ``mask`` [N] still hold their final state
+        (e.g. curricula that judge the finished episodes and choose where the envs restart)."""
+
+    def _after_reset(self, mask: torch.Tensor) -> None:
+        """Called last in :meth:`_reset`, once the envs in ``mask`` [N] hold their new state and commands
+        (e.g. domain randomization of the new episodes)."""
+
+    def _command_ranges(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Lower and upper bounds [3] of (vx, vy, yaw rate) that new commands are drawn from."""
+        cmd = self.cfg.commands
+        lows = torch.tensor([cmd.lin_vel_x[0], cmd.lin_vel_y[0], cmd.ang_vel_yaw[0]], device=self.device)
+        highs = torch.tensor([cmd.lin_vel_x[1], cmd.lin_vel_y[1], cmd.ang_vel_yaw[1]], device=self.device)
+        return lows, highs
 
     def _initial_state(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Candidate reset state for every env: ``qpos`` [N, nq], ``qvel`` [N, nv] (only masked rows are used)."""
@@ -327,8 +355,7 @@ class LeggedRobot(VecEnv):
     def _resample_commands(self, mask: torch.Tensor) -> None:
         """New commands (vx, vy, yaw rate) for the envs in ``mask`` [N]; a share of them stand still."""
         cmd = self.cfg.commands
-        lows = torch.tensor([cmd.lin_vel_x[0], cmd.lin_vel_y[0], cmd.ang_vel_yaw[0]], device=self.device)
-        highs = torch.tensor([cmd.lin_vel_x[1], cmd.lin_vel_y[1], cmd.ang_vel_yaw[1]], device=self.device)
+        lows, highs = self._command_ranges()
         new = lows + (highs - lows) * torch.rand(self.num_envs, 3, device=self.device, generator=self.generator)
         new[:, :2] *= (new[:, :2].norm(dim=1, keepdim=True) >= cmd.min_norm)
         standing = torch.rand(self.num_envs, 1, device=self.device, generator=self.generator) < cmd.standing_fraction

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import warnings
 
 import mujoco
 import mujoco_warp as mjw
@@ -22,6 +23,10 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
+
+# Model fields MuJoCo Warp derives from masses, inertias and CoMs: per-world (batched) wherever body_mass,
+# body_inertia or body_ipos are, so that ``set_const`` writes each world's own values.
+MASS_DERIVED_FIELDS = ("body_subtreemass", "body_invweight0", "dof_invweight0", "actuator_acc0")
 
 # Overflows that mean lost physics. Iteration limits only mean a not fully converged solve.
 PHYSICS_OVERFLOWS = int(mjw.OverflowType.ALL & ~(mjw.OverflowType.ITERATIONS | mjw.OverflowType.LS_ITERATIONS))
@@ -94,6 +99,10 @@ class Simulation:
         self._reset_mask = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
         self._reset_mask_wp = wp.from_torch(self._reset_mask)
         self._graph = None
+        self._set_const_flag = torch.zeros(1, dtype=torch.int32, device=self.device)
+        self._set_const_flag_wp = wp.from_torch(self._set_const_flag)
+        self._set_const_graph = None
+        self.set_const_mode: str | None = None
         if self.device.type == "cuda":
             self._wp_stream = wp.get_stream(self.wp_device)
             self._wp_stream_torch = wp.stream_to_torch(self._wp_stream)
@@ -107,7 +116,7 @@ class Simulation:
             else:
                 self._substeps()  # the first call also compiles and loads every kernel
                 if self.device.type == "cuda" and self.cfg.graph_capture:
-                    self._graph = self._capture()
+                    self._graph = self._capture(self._substeps)
 
     def reset(self, mask: torch.Tensor) -> None:
         """Reset the worlds where ``mask`` [N] (bool) is true to the model defaults (qpos0, zero velocity,
@@ -121,6 +130,58 @@ class Simulation:
         """Recompute derived quantities (kinematics, sensors) of the current state of every world."""
         with self._on_warp():
             mjw.forward(self.model, self.data)
+
+    def set_const(self, when: torch.Tensor | None = None) -> None:
+        """Recompute the constants MuJoCo Warp derives from masses, inertias and CoMs (``body_subtreemass``,
+        ``body_invweight0``, ``dof_invweight0``, ``actuator_acc0``, ...) in every world, after per-world
+        ``body_mass`` / ``body_inertia`` / ``body_ipos`` were written in place (``mjw.set_const``, all groups).
+        The derived fields must be per-world as well (``MASS_DERIVED_FIELDS``), or every world writes slot 0.
+
+        ``when``: optional bool scalar on the device; the update runs only where it is true. How it runs is
+        picked at the first call (:attr:`set_const_mode`): ``"eager"`` (CPU, or graph capture off) reads
+        ``when`` on the host; on CUDA, ``"conditional_graph"`` replays one captured graph whose body a
+        conditional node runs only if ``when`` holds, with no host synchronisation; where the driver cannot
+        build that, ``"graph"`` replays it unconditionally (recomputing unchanged constants is harmless), and
+        where no graph can be captured it runs eagerly.
+        """
+        if self.set_const_mode is None:
+            self.set_const_mode = self._prepare_set_const()
+        if self.set_const_mode == "eager":
+            if when is None or bool(when):
+                with self._on_warp():
+                    mjw.set_const(self.model, self.data)
+            return
+        if when is None:
+            self._set_const_flag.fill_(1)
+        else:
+            self._set_const_flag.copy_(when)
+        with self._on_warp():
+            wp.capture_launch(self._set_const_graph)
+
+    def _prepare_set_const(self, prefer: str = "conditional_graph") -> str:
+        """Load the kernels of ``mjw.set_const`` (one eager run) and capture its graph; returns the mode."""
+        if self.device.type != "cuda" or not self.cfg.graph_capture or prefer == "eager":
+            return "eager"
+
+        def launch() -> None:
+            mjw.set_const(self.model, self.data)
+
+        with self._on_warp():
+            launch()
+            if prefer == "conditional_graph":
+                try:
+                    self._set_const_graph = self._capture(
+                        lambda: wp.capture_if(self._set_const_flag_wp, on_true=launch)
+                    )
+                    return "conditional_graph"
+                except Exception as error:  # noqa: BLE001 - any capture failure falls back to the plain graph
+                    warnings.warn(f"set_const: no conditional CUDA graph ({error}); replaying an unconditional one.")
+            try:
+                self._set_const_graph = self._capture(launch)
+            except Exception as error:  # noqa: BLE001 - last resort: eager launches after a host-side check
+                warnings.warn(f"set_const: no CUDA graph ({error}); running it eagerly.")
+                return "eager"
+        return "graph"
 
     def physics_overflow(self) -> torch.Tensor:
         """[N] bool: worlds whose contact or constraint buffers overflowed since their last reset."""
@@ -150,12 +211,13 @@ class Simulation:
         mjw.com_pos(self.model, self.data)
         mjw.com_vel(self.model, self.data)
 
-    def _capture(self):
+    def _capture(self, launches):
+        """A CUDA graph of the Warp launches that ``launches()`` makes."""
         gc_was_enabled = gc.isenabled()
         gc.disable()  # a collection during capture could free arrays the graph records
         try:
             with wp.ScopedCapture(device=self.wp_device) as capture:
-                self._substeps()
+                launches()
         finally:
             if gc_was_enabled:
                 gc.enable()

@@ -1,0 +1,53 @@
+# tron1_rough: the paper's full training setup. TRON1 on the curriculum terrain (six types, ten levels),
+# with the command curriculum, domain randomization (Table V), pushes and observation noise.
+# Every key not given here keeps the default of RoughEnvCfg (tron1_env/tasks/rough.py), i.e. of tron1_flat
+# plus the sections below. docs/domain_randomization.md explains each section.
+num_envs: 4096
+episode_length_s: 20.0
+
+terrain:
+  type: heightfield          # the grid of tron1_env/terrain.py with its defaults (8 m tiles, 10 x 12)
+
+sim:
+  nconmax: 32                # contacts per world (one pool shared by all worlds); measured max 16 per world
+  njmax: 96                  # constraint rows per world, a strict cap; measured max 66 (random actions, every
+                             # tile: benchmarks/contact_budget.py, docs/domain_randomization.md); an overflow is
+                             # counted in Sim/overflow_worlds and the world is reset
+
+commands:                    # the starting ranges; the command curriculum widens them
+  lin_vel_x: [-0.5, 0.5]
+  lin_vel_y: [-0.3, 0.3]
+  ang_vel_yaw: [-0.5, 0.5]
+
+curriculum:
+  terrain:
+    enabled: true
+    max_init_level: 5
+    spawn_xy_range: 1.0
+  commands:
+    enabled: true
+    lin_vel_x: [-0.8, 1.0]   # the widest ranges (those of tron1_flat)
+    lin_vel_y: [-0.5, 0.5]
+    ang_vel_yaw: [-1.0, 1.0]
+    step: [0.1, 0.1, 0.1]
+    threshold: 0.8
+
+domain_rand:                 # Table V; a range set to null switches that quantity off
+  enabled: true
+  link_mass_scale: [0.8, 1.2]
+  payload_mass: [-1.0, 3.0]
+  base_com_offset: [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
+  friction: [0.2, 1.25]
+  restitution: [0.0, 1.0]
+  kp_scale: [0.9, 1.1]
+  kd_scale: [0.9, 1.1]
+  motor_strength: [0.8, 1.2]
+
+push:
+  enabled: true
+  interval_s: 8.0
+  max_vel_xy: 0.5
+
+observations:
+  noise:
+    enabled: true

@@ -1,0 +1,384 @@
+"""tron1_rough on Warp's CPU device: curricula, terrain sensing, domain randomization, pushes, robustness.
+
+Small terrains (4 m tiles, 3 levels, one column per terrain type) and few envs, shared by module fixtures.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+import tron1_env
+from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, Pusher, PushCfg
+from tron1_env.domain_rand import dampratio_to_solref, restitution_to_dampratio
+from tron1_env.utils.config import ConfigError
+from tron1_env.utils.math import quat_from_yaw
+
+N = 12  # two envs per terrain type
+TYPES = ["rough", "slope_up", "slope_down", "stairs_up", "stairs_down", "obstacles"]
+SMALL_TERRAIN = {
+    "terrain.tile_size": 4.0,
+    "terrain.num_levels": 3,
+    "terrain.num_cols": 6,
+    "terrain.border": 2.0,
+    "terrain.platform_size": 2.0,
+    "curriculum.terrain.max_init_level": 2,
+}
+QUIET = {"robot.reset_joint_pos_noise": 0.0, "robot.reset_base_vel_noise": 0.0}
+STIFF = {"robot.kp": [k * 4 for k in [100.0, 100.0, 150.0, 45.0] * 2],
+         "robot.kd": [k * 2 for k in [1.5, 1.5, 1.5, 0.8] * 2]}
+ALL_TERMS = ["link_mass_scale", "payload_mass", "base_com_offset", "friction", "restitution", "kp_scale",
+             "kd_scale", "motor_strength"]
+
+
+def only(*terms: str) -> dict:
+    """domain_rand overrides that switch off every quantity but ``terms``."""
+    return {f"domain_rand.{name}": None for name in ALL_TERMS if name not in terms}
+
+
+@pytest.fixture(scope="module")
+def env():
+    return tron1_env.make("tron1_rough", num_envs=N, device="cpu", **SMALL_TERRAIN, **{"push.interval_s": 0.5})
+
+
+@pytest.fixture(scope="module")
+def flat_pair():
+    """Two envs on a plane with stiff PD (they stand still under zero actions); per test, one quantity is set."""
+    return tron1_env.make(
+        "tron1_rough", num_envs=2, device="cpu", **{"terrain.type": "plane", "push.enabled": False},
+        **only("payload_mass", "friction"), **QUIET, **STIFF,
+    )
+
+
+def reset_all(env) -> None:
+    env._reset(torch.ones(env.num_envs, dtype=torch.bool))
+    env.obs = env._compute_observations(torch.ones(env.num_envs, dtype=torch.bool))
+
+
+def terrain_height(mjm: mujoco.MjModel, points_xy: np.ndarray) -> np.ndarray:
+    """Height of MuJoCo's own ground under ``points_xy`` [P, 2]: a ray straight down (robot moved away)."""
+    d = mujoco.MjData(mjm)
+    d.qpos[0:3] = [-100.0, -100.0, 0.0]
+    mujoco.mj_forward(mjm, d)
+    geom = np.zeros(1, dtype=np.int32)
+    top = 5.0
+    return np.array([top - mujoco.mj_ray(mjm, d, np.array([x, y, top]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geom)
+                     for x, y in points_xy])
+
+
+# ----------------------------------------------------------------------------------------------------
+# Task and config
+# ----------------------------------------------------------------------------------------------------
+def test_registered_with_the_full_setup(env):
+    cfg = tron1_env.load_cfg("tron1_rough")
+    assert "tron1_rough" in tron1_env.TASKS and cfg.num_envs == 4096
+    assert cfg.terrain.type == "heightfield" and cfg.curriculum.terrain.enabled and cfg.curriculum.commands.enabled
+    assert cfg.domain_rand.enabled and cfg.push.enabled and cfg.observations.noise.enabled
+    dr = cfg.domain_rand
+    assert (dr.link_mass_scale, dr.payload_mass) == ([0.8, 1.2], [-1, 3])
+    assert (dr.friction, dr.restitution) == ([0.2, 1.25], [0, 1])
+    assert (dr.kp_scale, dr.kd_scale, dr.motor_strength) == ([0.9, 1.1], [0.9, 1.1], [0.8, 1.2])
+    assert dr.base_com_offset == [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
+    shapes = {k: tuple(v.shape) for k, v in env.get_observations().items()}
+    assert shapes == {"policy": (N, 35), "history": (N, 175), "history_prev": (N, 175), "critic": (N, 225)}
+
+
+def test_switches_and_range_checks():
+    cfg = DomainRandCfg()
+    assert set(DomainRandomizer.per_world_fields(cfg)) >= {"body_mass", "body_subtreemass", "body_invweight0",
+                                                           "dof_invweight0", "actuator_acc0", "geom_friction",
+                                                           "geom_solref"}
+    cfg = DomainRandCfg(link_mass_scale=None, payload_mass=None, base_com_offset=None, restitution=None)
+    assert DomainRandomizer.per_world_fields(cfg) == ("geom_friction",)
+    assert DomainRandomizer.per_world_fields(DomainRandCfg(enabled=False)) == ()
+    with pytest.raises(ConfigError, match=r"domain_rand\.friction"):
+        DomainRandCfg(friction=[1.0, 0.5])
+    with pytest.raises(ConfigError, match=r"domain_rand\.kp_scal"):
+        tron1_env.load_cfg("tron1_rough", {"domain_rand.kp_scal": [1, 1]})
+    off = tron1_env.make("tron1_rough", num_envs=2, device="cpu", **{"domain_rand.enabled": False}, **SMALL_TERRAIN)
+    assert set(off.sim.model_views) == {"actuator_gainprm", "actuator_biasprm"}
+    torch.testing.assert_close(off.kp, torch.tensor(off.cfg.robot.kp).expand(2, -1))
+
+
+# ----------------------------------------------------------------------------------------------------
+# Terrain curriculum and spawning
+# ----------------------------------------------------------------------------------------------------
+def test_envs_spread_over_columns_and_spawn_on_their_tile(env):
+    curriculum, terrain = env.terrain_curriculum, env.terrain
+    assert sorted(set(curriculum.cols.tolist())) == list(range(6))
+    assert curriculum.type_names == TYPES
+    reset_all(env)
+    origins = torch.as_tensor(terrain.env_origins)[curriculum.levels, curriculum.cols]
+    torch.testing.assert_close(env.env_origins, origins)
+    radius = torch.as_tensor(terrain.platform_radius)[curriculum.levels, curriculum.cols]
+    offset = (env.sim.qpos[:, 0:2] - origins[:, 0:2]).abs().max(dim=1).values
+    assert (offset <= radius - env.cfg.curriculum.terrain.spawn_margin + 1e-5).all()
+    torch.testing.assert_close(env.sim.qpos[:, 2], origins[:, 2] + env.cfg.robot.init_base_height)
+
+
+def test_terrain_curriculum_moves_robots_by_the_rule(env):
+    curriculum, half_tile = env.terrain_curriculum, env.cfg.terrain.tile_size / 2
+    reset_all(env)
+    # env: (start level, distance walked from the tile centre, commanded speed, in the reset mask)
+    cases = {
+        0: (1, half_tile + 0.2, 0.5, True),  # walked past the tile edge: up
+        1: (1, 0.5, 1.0, True),  # asked for 1 m/s x 20 s, covered 0.5 m < 10 m: down
+        2: (0, 0.5, 1.0, True),  # down from level 0: stays at 0
+        3: (1, 2.0, 0.1, True),  # 2 m: neither past the edge nor below half the asked 2 m * 1/2: stays
+        4: (1, half_tile + 0.2, 0.5, False),  # not resetting: untouched
+    }
+    for i, (level, distance, speed, _) in cases.items():
+        curriculum.levels[i] = level
+    env.env_origins.copy_(curriculum.env_origins())
+    for i, (level, distance, speed, _) in cases.items():
+        env.sim.qpos[i, 0:2] = env.env_origins[i, 0:2] + torch.tensor([distance * 0.6, distance * 0.8])
+        env.commands[i] = torch.tensor([speed, 0.0, 0.0])
+    env.episode_length_buf[:] = 100
+    mask = torch.zeros(N, dtype=torch.bool)
+    mask[[i for i, case in cases.items() if case[3]]] = True
+    env._reset(mask)
+    assert curriculum.levels[:5].tolist() == [2, 0, 0, 1, 1]
+    torch.testing.assert_close(env.env_origins, curriculum.env_origins())
+    # From the top level, moving up restarts at a random level.
+    top = env.cfg.terrain.num_levels - 1
+    seen = set()
+    for _ in range(20):
+        curriculum.levels[0] = top
+        env.env_origins.copy_(curriculum.env_origins())
+        env.sim.qpos[0, 0:2] = env.env_origins[0, 0:2] + half_tile + 0.1
+        env.episode_length_buf[0] = 100
+        env._reset(torch.arange(N) == 0)
+        seen.add(int(curriculum.levels[0]))
+    assert seen <= set(range(top + 1)) and len(seen) > 1
+    log = curriculum.log()
+    assert log["Curriculum/terrain_level"] == pytest.approx(curriculum.levels.float().mean().item())
+    for name in TYPES:
+        of_type = curriculum.levels[torch.as_tensor(env.terrain.col_type_ids)[curriculum.cols] == TYPES.index(name)]
+        assert log[f"Curriculum/terrain_level/{name}"] == pytest.approx(of_type.float().mean().item())
+    reset_all(env)
+
+
+def test_command_curriculum_widens_with_good_tracking(env):
+    curriculum = env.command_curriculum
+    lows, highs = curriculum.lows.clone(), curriculum.highs.clone()
+    saved = {k: v.clone() for k, v in env.last_episode_sums.items()}
+    weights = env.cfg.rewards.weights
+    env.last_episode_sums["tracking_lin_vel"][:] = 0.9 * weights["tracking_lin_vel"]
+    env.last_episode_sums["tracking_ang_vel"][:] = 0.5 * weights["tracking_ang_vel"]
+    env.common_step_counter = env.command_curriculum_interval - 1
+    env.step(torch.zeros(N, 8))  # the update runs on this step's resets hook
+    torch.testing.assert_close(curriculum.highs, highs + torch.tensor([0.1, 0.1, 0.0]))
+    torch.testing.assert_close(curriculum.lows, lows - torch.tensor([0.1, 0.1, 0.0]))
+    for _ in range(30):
+        curriculum.update(env._tracking_fraction())
+    limits = env.cfg.curriculum.commands
+    assert curriculum.highs.tolist() == pytest.approx([limits.lin_vel_x[1], limits.lin_vel_y[1], highs[2].item()])
+    env._resample_commands(torch.ones(N, dtype=torch.bool))
+    assert (env.commands[:, 0] <= limits.lin_vel_x[1]).all() and (env.commands[:, 0] >= limits.lin_vel_x[0]).all()
+    log = curriculum.log()
+    assert log["Curriculum/lin_vel_x_max"] == pytest.approx(limits.lin_vel_x[1])
+    curriculum.lows.copy_(lows)
+    curriculum.highs.copy_(highs)
+    for k, v in saved.items():
+        env.last_episode_sums[k].copy_(v)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Terrain sensing
+# ----------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("terrain_type,yaw", [("stairs_up", 0.0), ("obstacles", 0.7), ("slope_down", -2.0)])
+def test_height_samples_and_feet_heights_read_the_terrain(env, terrain_type, yaw):
+    """The critic's 187 samples and the feet heights equal MuJoCo's ground (rays) under a placed robot."""
+    reset_all(env)
+    col, level = env.terrain.tile_types.index(terrain_type), env.cfg.terrain.num_levels - 1
+    centre = torch.as_tensor(env.terrain.env_origins[level, col])
+    base = centre + torch.tensor([0.83, -0.61, 0.9])  # off the platform, over features
+    env.sim.qpos[0, 0:3] = base
+    env.sim.qpos[0, 3:7] = quat_from_yaw(torch.tensor([yaw]))[0]
+    env.sim.forward()
+    env._update_state()
+    heights = env._terrain_heights()[0]  # [187]
+
+    offsets = env.height_points[:, :2].numpy().astype(np.float64)
+    c, s = math.cos(yaw), math.sin(yaw)
+    points = base[:2].numpy() + offsets @ np.array([[c, s], [-s, c]])
+    ground = terrain_height(env.sim.mjm, points)
+    assert ground.max() - ground.min() > 0.05, "the grid should cover uneven ground"
+    scale, target = env.cfg.observations.scales.heights, env.cfg.rewards.base_height_target
+    expected = np.clip(base[2].item() - target - ground, -1, 1) * scale
+    np.testing.assert_allclose(heights.numpy(), expected, atol=5e-4)
+    np.testing.assert_allclose(env._compute_observations(torch.zeros(N, dtype=torch.bool))["critic"][0, 38:],
+                               expected, atol=5e-4)
+
+    soles = env.sole_pos[0].numpy().astype(np.float64)
+    under = terrain_height(env.sim.mjm, soles[:, :2])
+    np.testing.assert_allclose(env.feet_height[0].numpy(), soles[:, 2] - under, atol=1e-4)
+    reset_all(env)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Domain randomization
+# ----------------------------------------------------------------------------------------------------
+def test_randomized_values_stay_in_range_and_reach_the_model(env):
+    dr, views = env.domain_rand, env.sim.model_views
+    cfg = env.cfg.domain_rand
+    before = {name: getattr(dr, name).clone() for name in ("mass_scale", "payload", "friction", "kp_scale")}
+    mask = torch.arange(N) < N // 2
+    env._reset(mask)
+    for name, old in before.items():
+        new = getattr(dr, name)
+        assert torch.equal(new[~mask], old[~mask]), f"{name} changed for envs that did not reset"
+        assert not torch.equal(new[mask], old[mask]), f"{name} was not resampled"
+
+    def within(values, bounds):
+        return bool(((values >= bounds[0]) & (values <= bounds[1])).all())
+
+    assert within(dr.mass_scale[:, 1:], cfg.link_mass_scale) and within(dr.payload, cfg.payload_mass)
+    for axis in range(3):
+        assert within(dr.com_offset[:, axis], cfg.base_com_offset[axis])
+    assert within(dr.friction, cfg.friction) and within(dr.restitution, cfg.restitution)
+    assert within(dr.kp_scale, cfg.kp_scale) and within(dr.kd_scale, cfg.kd_scale)
+    assert within(dr.motor_strength, cfg.motor_strength)
+    assert dr.mass_scale.std() > 0.05 and dr.friction.std() > 0.1  # per env, per body
+
+    # The model holds them, per world.
+    mjm, base = env.sim.mjm, env.base_body
+    mass = torch.as_tensor(mjm.body_mass, dtype=torch.float32) * dr.mass_scale
+    mass[:, base] += dr.payload
+    torch.testing.assert_close(views["body_mass"], mass)
+    ipos = torch.as_tensor(mjm.body_ipos[base]).float() + dr.com_offset
+    torch.testing.assert_close(views["body_ipos"][:, base], ipos)
+    torch.testing.assert_close(views["geom_friction"][:, dr.foot_geoms, 0], dr.friction.unsqueeze(1).expand(-1, 2))
+    zeta = views["geom_solref"][:, dr.foot_geoms, 1]
+    assert ((zeta >= cfg.min_dampratio - 1e-6) & (zeta <= 1.0 + 1e-6)).all()
+    kp = torch.tensor(env.cfg.robot.kp) * dr.kp_scale * dr.motor_strength
+    kd = torch.tensor(env.cfg.robot.kd) * dr.kd_scale * dr.motor_strength
+    torch.testing.assert_close(views["actuator_gainprm"][:, :, 0], kp)
+    torch.testing.assert_close(views["actuator_biasprm"][:, :, 1], -kp)
+    torch.testing.assert_close(views["actuator_biasprm"][:, :, 2], -kd)
+
+    # Derived constants follow each world's masses, as MuJoCo's own mj_setConst computes them.
+    for world in (0, N - 1):
+        m = copy.deepcopy(mjm)
+        m.body_mass[:] = views["body_mass"][world].numpy()
+        m.body_inertia[:] = views["body_inertia"][world].numpy()
+        m.body_ipos[:] = views["body_ipos"][world].numpy()
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+        np.testing.assert_allclose(views["body_subtreemass"][world].numpy(), m.body_subtreemass, rtol=1e-5)
+        np.testing.assert_allclose(views["dof_invweight0"][world].numpy(), m.dof_invweight0, rtol=2e-3)
+        np.testing.assert_allclose(views["body_invweight0"][world].numpy(), m.body_invweight0, rtol=2e-3, atol=1e-6)
+        np.testing.assert_allclose(views["actuator_acc0"][world].numpy(), m.actuator_acc0, rtol=2e-3)
+    reset_all(env)
+
+
+def test_heavier_payload_raises_the_feet_contact_force(flat_pair):
+    env = flat_pair
+    reset_all(env)
+    env.domain_rand.payload.copy_(torch.tensor([-1.0, 3.0]))
+    env.domain_rand.apply()
+    forces = []
+    for step in range(40):
+        _, _, dones, _ = env.step(torch.zeros(2, 8))
+        assert not dones.any()
+        if step >= 25:
+            forces.append(env.feet_force_z.sum(dim=1))
+    light, heavy = torch.stack(forces).mean(dim=0).tolist()
+    assert heavy - light == pytest.approx(4.0 * 9.81, rel=0.1)
+
+
+def test_lower_friction_lets_a_pushed_robot_slide_further(flat_pair):
+    env = flat_pair
+    reset_all(env)
+    env.domain_rand.payload.zero_()
+    env.domain_rand.friction.copy_(torch.tensor([0.2, 1.25]))
+    env.domain_rand.apply()
+    env.sim.qpos[:, 3:7] = torch.tensor([1.0, 0.0, 0.0, 0.0])
+    for _ in range(25):
+        env.step(torch.zeros(2, 8))
+    start = env.sole_pos[..., 0].clone()
+    env.sim.qvel[:, 0] = 1.0  # a forward push of the whole robot
+    for _ in range(8):
+        env.step(torch.zeros(2, 8))
+    slide = (env.sole_pos[..., 0] - start).mean(dim=1)  # [2]: mean forward slide of the two soles
+    assert slide[0] > 0.04 and slide[0] > 3 * slide[1], slide
+
+
+def test_restitution_maps_to_the_measured_rebound():
+    """A box dropped on a plane rebounds with the coefficient that its solref was set from."""
+    for e in (0.2, 0.5, 0.8):
+        zeta = restitution_to_dampratio(torch.tensor(e, dtype=torch.float64), 0.02)
+        solref = dampratio_to_solref(zeta, torch.tensor([0.02, 1.0], dtype=torch.float64))
+        model = mujoco.MjModel.from_xml_string(f"""
+          <mujoco><option timestep="0.005" integrator="implicitfast"/><worldbody><geom type="plane" size="1 1 .1"/>
+          <body pos="0 0 0.3"><freejoint/><geom type="box" size=".1 .05 .01" mass="1" priority="1"
+            solref="{solref[0]:.6f} {solref[1]:.6f}"/></body></worldbody></mujoco>""")
+        data = mujoco.MjData(model)
+        v_in = None
+        for _ in range(400):
+            v = data.qvel[2]
+            mujoco.mj_step(model, data)
+            if data.ncon and v_in is None:
+                v_in = v
+            if v_in is not None and not data.ncon:
+                break
+        assert -data.qvel[2] / v_in == pytest.approx(e, abs=0.05)
+    assert restitution_to_dampratio(torch.tensor([0.0, 1.0]), 0.02).tolist() == pytest.approx([1.0, 0.02])
+
+
+def test_pushes_kick_the_base_on_each_envs_clock():
+    pusher = Pusher(PushCfg(interval_s=0.1, max_vel_xy=0.5), dt=0.02, generator=torch.Generator().manual_seed(0))
+    qvel = torch.zeros(4, 14)
+    pusher.push(qvel, torch.tensor([0, 3, 5, 10]))  # interval = 5 steps
+    pushed = qvel[:, 0:2].abs().sum(dim=1) > 0
+    assert pushed.tolist() == [False, False, True, True]
+    assert (qvel[:, 0:2].abs() <= 0.5).all() and (qvel[:, 2:] == 0).all()
+
+
+# ----------------------------------------------------------------------------------------------------
+# Robustness
+# ----------------------------------------------------------------------------------------------------
+def test_random_rollout_on_every_terrain_type_stays_finite(env):
+    reset_all(env)
+    generator = torch.Generator().manual_seed(0)
+    max_constraints = 0
+    resets = 0
+    for _ in range(100):
+        obs, rewards, dones, extras = env.step(torch.randn(N, 8, generator=generator))
+        for key, value in obs.items():
+            assert torch.isfinite(value).all(), key
+        assert torch.isfinite(rewards).all()
+        log = extras["episode"]
+        assert all(torch.isfinite(torch.as_tensor(v)).all() for v in log.values())
+        assert log["Sim/overflow_worlds"] == 0
+        max_constraints = max(max_constraints, int(env.sim.data.nefc.numpy().max()))
+        resets += int(dones.sum())
+    assert resets > 0, "random actions should make some robots fall"
+    assert max_constraints <= env.cfg.sim.njmax
+    assert {f"Curriculum/terrain_level/{name}" for name in TYPES} <= set(log)
+
+
+def test_nan_in_one_env_is_reset_and_counted_without_affecting_the_others():
+    def make():
+        return tron1_env.make("tron1_rough", num_envs=4, device="cpu", **SMALL_TERRAIN, **QUIET, **STIFF,
+                              **{"push.enabled": False})
+
+    hit, clean = make(), make()
+    for _ in range(5):
+        hit.step(torch.zeros(4, 8))
+        clean.step(torch.zeros(4, 8))
+    hit.sim.qvel[2, 4] = float("nan")
+    obs, rewards, dones, extras = hit.step(torch.zeros(4, 8))
+    clean.step(torch.zeros(4, 8))
+    assert dones.tolist() == [False, False, True, False]
+    assert extras["episode"]["Sim/blowups"] == 1
+    assert torch.isfinite(rewards).all() and all(torch.isfinite(v).all() for v in obs.values())
+    assert hit.episode_length_buf[2] == 0 and torch.isfinite(hit.sim.qpos).all()
+    others = torch.tensor([0, 1, 3])
+    torch.testing.assert_close(hit.sim.qpos[others], clean.sim.qpos[others], rtol=0, atol=1e-6)
+    _, _, _, extras = hit.step(torch.zeros(4, 8))
+    assert all(torch.isfinite(torch.as_tensor(v)).all() for v in extras["episode"].values())

@@ -1,0 +1,168 @@
+"""Curricula: the terrain level of every robot (legged_gym's rule) and velocity-command ranges that widen.
+
+Both keep their state in device tensors and are updated with masks, so they add no host synchronisation to a
+step. The rules (docs/domain_randomization.md):
+
+- Terrain: when an episode ends, a robot that walked farther than half a tile from its tile's centre moves
+  up a level; one that covered less than half of what its command asked for (``|v_cmd| * T / 2``) moves
+  down (not below 0); one that moves up from the top level restarts at a random level. Its column (terrain
+  type) never changes. The rule itself is :func:`tron1_env.terrain.curriculum_moves` / ``update_levels``.
+- Commands: every ``update_interval_s``, if the mean tracking reward of the envs' last finished episodes
+  exceeds ``threshold`` of its maximum, the command range widens by ``step`` on both sides, up to the limits
+  (vx and vy follow ``tracking_lin_vel``, the yaw rate ``tracking_ang_vel``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+
+from tron1_env.config import CommandsCfg
+from tron1_env.terrain import Terrain, assign_tiles, curriculum_moves, spawn_positions, update_levels
+from tron1_env.utils.config import ConfigError
+
+
+@dataclass
+class TerrainCurriculumCfg:
+    enabled: bool = True
+    """Move robots between levels; off: each robot keeps a random level of the whole grid."""
+    max_init_level: int = 5
+    """Robots start at a level uniform in [0, max_init_level] (legged_gym's max_init_terrain_level)."""
+    spawn_xy_range: float = 1.0
+    """Robots spawn uniformly within +-this (m) of their tile's centre, limited to the tile's flat platform."""
+    spawn_margin: float = 0.3
+    """Half size of the robot's footprint (m): the spawn range stays this far inside the platform."""
+
+
+@dataclass
+class CommandCurriculumCfg:
+    enabled: bool = True
+    """Widen the command ranges from ``commands.*`` (the start) towards the limits below."""
+    lin_vel_x: list[float] = field(default_factory=lambda: [-0.8, 1.0])
+    """Widest forward-velocity range (m/s)."""
+    lin_vel_y: list[float] = field(default_factory=lambda: [-0.5, 0.5])
+    """Widest lateral-velocity range (m/s)."""
+    ang_vel_yaw: list[float] = field(default_factory=lambda: [-1.0, 1.0])
+    """Widest yaw-rate range (rad/s)."""
+    step: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
+    """Widening of (vx, vy, yaw rate) on each side per update."""
+    threshold: float = 0.8
+    """Widen when the mean tracking reward per second exceeds this fraction of its weight (legged_gym's 0.8)."""
+    update_interval_s: float | None = None
+    """Seconds between updates (None: one episode length)."""
+
+
+@dataclass
+class CurriculumCfg:
+    terrain: TerrainCurriculumCfg = field(default_factory=TerrainCurriculumCfg)
+    commands: CommandCurriculumCfg = field(default_factory=CommandCurriculumCfg)
+
+
+class TerrainCurriculum:
+    """The tile (level, column) of every env on the terrain grid, and where it spawns.
+
+    Envs are spread evenly over the columns (``assign_tiles``) and keep their column; levels follow the rule
+    of the module docstring when ``cfg.enabled``.
+
+    Attributes:
+        levels, cols: [N] int64 tile of each env.
+        origins: [num_levels, num_cols, 3] tile centres (x, y, ground height).
+        type_names: terrain types that have envs, in ``terrain.cfg.types`` order.
+    """
+
+    def __init__(
+        self,
+        terrain: Terrain,
+        cfg: TerrainCurriculumCfg,
+        num_envs: int,
+        episode_length_s: float,
+        device: torch.device,
+        generator: torch.Generator,
+    ) -> None:
+        self.cfg = cfg
+        self.num_levels, num_cols = terrain.cfg.num_levels, terrain.cfg.num_cols
+        self.tile_size = terrain.cfg.tile_size
+        self.episode_length_s = episode_length_s
+        self.generator = generator
+        self.origins = terrain.origins_tensor(device)
+        self.platform_radius = torch.as_tensor(terrain.platform_radius, device=device)
+        max_init = cfg.max_init_level if cfg.enabled else self.num_levels - 1
+        self.levels, self.cols = assign_tiles(num_envs, self.num_levels, num_cols, max_init, device, generator)
+        env_types = torch.as_tensor(terrain.col_type_ids, device=device)[self.cols]  # [N]
+        counts = torch.bincount(env_types, minlength=len(terrain.cfg.types)).cpu()  # once, at construction
+        present = [k for k in range(len(terrain.cfg.types)) if counts[k] > 0]
+        self.type_names = [terrain.cfg.types[k] for k in present]
+        # [N, T]: env i has terrain type type_names[t]; per-type mean levels are one matrix product.
+        one_hot = env_types.unsqueeze(1) == torch.tensor(present, device=device).unsqueeze(0)
+        self._type_weights = one_hot.float() / one_hot.sum(dim=0, keepdim=True)
+
+    def env_origins(self) -> torch.Tensor:
+        """[N, 3] centre of each env's tile (x, y, ground height)."""
+        return self.origins[self.levels, self.cols]
+
+    def spawn_xy(self) -> torch.Tensor:
+        """[N, 2] a random spawn point on each env's tile platform (every env; the caller masks)."""
+        points = spawn_positions(
+            self.origins, self.levels, self.cols, self.cfg.spawn_xy_range, self.platform_radius,
+            self.cfg.spawn_margin, self.generator,
+        )
+        return points[:, :2]
+
+    def update(self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor) -> None:
+        """Move the envs in ``mask`` [N] (whose episodes just ended) by the rule; ``base_xy`` [N, 2] is where
+        they ended, ``command_xy`` [N, 2] their episode's planar velocity command. A non-finite position
+        (a blown-up env) moves neither way."""
+        if not self.cfg.enabled:
+            return
+        distance = (base_xy - self.env_origins()[:, :2]).norm(dim=1)
+        up, down = curriculum_moves(distance, command_xy.norm(dim=1), self.episode_length_s, self.tile_size)
+        levels = update_levels(self.levels, up & mask, down & mask, self.num_levels, self.generator)
+        self.levels.copy_(levels)
+
+    def log(self) -> dict[str, torch.Tensor]:
+        """TensorBoard scalars: the mean level, and the mean level per terrain type (0-dim tensors)."""
+        levels = self.levels.float()
+        per_type = levels @ self._type_weights  # [T]
+        log = {"Curriculum/terrain_level": levels.mean()}
+        for k, name in enumerate(self.type_names):
+            log[f"Curriculum/terrain_level/{name}"] = per_type[k]
+        return log
+
+
+class CommandCurriculum:
+    """Ranges of (vx, vy, yaw rate) that new commands are drawn from, widened as tracking improves.
+
+    Attributes:
+        lows, highs: [3] current ranges (device tensors, updated in place).
+    """
+
+    def __init__(self, cfg: CommandCurriculumCfg, commands: CommandsCfg, device: torch.device) -> None:
+        self.cfg = cfg
+        start = [commands.lin_vel_x, commands.lin_vel_y, commands.ang_vel_yaw]
+        limits = [cfg.lin_vel_x, cfg.lin_vel_y, cfg.ang_vel_yaw]
+        if len(cfg.step) != 3:
+            raise ConfigError("'curriculum.commands.step' needs three values: vx, vy, yaw rate.")
+        self.lows = torch.tensor([r[0] for r in start], device=device)
+        self.highs = torch.tensor([r[1] for r in start], device=device)
+        self.limit_lows = torch.tensor([r[0] for r in limits], device=device)
+        self.limit_highs = torch.tensor([r[1] for r in limits], device=device)
+        self.step = torch.tensor(cfg.step, device=device)
+
+    def update(self, tracking: torch.Tensor) -> None:
+        """Widen the range of each command whose ``tracking`` [3] (mean tracking reward per second over its
+        weight, for vx, vy, yaw rate) exceeds the threshold. Ranges never narrow."""
+        good = tracking > self.cfg.threshold
+        lows = torch.minimum(self.lows, torch.maximum(self.lows - self.step, self.limit_lows))
+        highs = torch.maximum(self.highs, torch.minimum(self.highs + self.step, self.limit_highs))
+        self.lows.copy_(torch.where(good, lows, self.lows))
+        self.highs.copy_(torch.where(good, highs, self.highs))
+
+    def log(self) -> dict[str, torch.Tensor]:
+        """TensorBoard scalars: the upper end of each range (0-dim tensors)."""
+        return {
+            "Curriculum/lin_vel_x_max": self.highs[0].clone(),
+            "Curriculum/lin_vel_x_min": self.lows[0].clone(),
+            "Curriculum/lin_vel_y_max": self.highs[1].clone(),
+            "Curriculum/ang_vel_yaw_max": self.highs[2].clone(),
+        }

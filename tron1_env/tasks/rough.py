@@ -1,0 +1,127 @@
+"""``tron1_rough``: the paper's full training setup on top of the flat task.
+
+The terrain curriculum over the heightfield grid, the command curriculum, domain randomization (Table V) and
+pushes, wired into :class:`LeggedRobot` through its hooks (``_per_world_fields``, ``_pre_physics_step``,
+``_before_reset``, ``_after_reset``, ``_command_ranges``, ``_initial_state``, ``_episode_log``). Observations,
+rewards and terminations are the base class's, so every algorithm trains on it unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+
+from tron1_env.config import EnvCfg
+from tron1_env.curriculum import CommandCurriculum, CurriculumCfg, TerrainCurriculum
+from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, PushCfg, Pusher
+from tron1_env.legged_robot import LeggedRobot
+from tron1_env.terrain import TerrainCfg
+from tron1_env.utils.config import ConfigError
+
+
+@dataclass
+class RoughEnvCfg(EnvCfg):
+    """:class:`EnvCfg` plus domain randomization, pushes and curricula; the terrain is a heightfield grid."""
+
+    terrain: TerrainCfg = field(default_factory=lambda: TerrainCfg(type="heightfield"))
+    domain_rand: DomainRandCfg = field(default_factory=DomainRandCfg)
+    push: PushCfg = field(default_factory=PushCfg)
+    curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
+
+
+class LeggedRobotRough(LeggedRobot):
+    """The legged robot task with curricula, domain randomization and pushes (see the module docstring).
+
+    Extra attributes: ``domain_rand`` (:class:`DomainRandomizer`), ``pusher`` (:class:`Pusher` or None),
+    ``terrain_curriculum`` (:class:`TerrainCurriculum`, None on a plane), ``command_curriculum``
+    (:class:`CommandCurriculum` or None), ``common_step_counter`` (policy steps since construction).
+    """
+
+    cfg: RoughEnvCfg
+
+    def _per_world_fields(self) -> tuple[str, ...]:
+        return super()._per_world_fields() + DomainRandomizer.per_world_fields(self.cfg.domain_rand)
+
+    def _init_buffers(self) -> None:
+        super()._init_buffers()
+        cfg = self.cfg
+        self.nominal_kp = torch.tensor(cfg.robot.kp, device=self.device)
+        self.nominal_kd = torch.tensor(cfg.robot.kd, device=self.device)
+        self.domain_rand = DomainRandomizer(cfg.domain_rand, self.sim, self.base_body, self.generator)
+        self.pusher = Pusher(cfg.push, self.dt, self.generator) if cfg.push.enabled else None
+        self.terrain_curriculum = None
+        if self.terrain is not None:
+            self.terrain_curriculum = TerrainCurriculum(
+                self.terrain, cfg.curriculum.terrain, self.num_envs, cfg.episode_length_s, self.device,
+                self.generator,
+            )
+            self.env_origins.copy_(self.terrain_curriculum.env_origins())
+        self.command_curriculum = None
+        commands = cfg.curriculum.commands
+        if commands.enabled:
+            weights = cfg.rewards.weights
+            if not weights.get("tracking_lin_vel") or not weights.get("tracking_ang_vel"):
+                raise ConfigError("'curriculum.commands' reads the tracking rewards: give 'rewards.weights."
+                                  "tracking_lin_vel' and 'tracking_ang_vel' non-zero weights or disable it.")
+            self.command_curriculum = CommandCurriculum(commands, cfg.commands, self.device)
+            interval_s = commands.update_interval_s or cfg.episode_length_s
+            self.command_curriculum_interval = max(1, round(interval_s / self.dt))
+        self.common_step_counter = 0
+
+    # ------------------------------------------------------------------------------------------------
+    # Hooks
+    # ------------------------------------------------------------------------------------------------
+    def _pre_physics_step(self) -> None:
+        self.common_step_counter += 1
+        if self.pusher is not None:
+            self.pusher.push(self.sim.qvel, self.episode_length_buf)
+
+    def _before_reset(self, mask: torch.Tensor) -> None:
+        """Curricula judge the episodes that end (only envs that ran: not the construction-time reset)."""
+        if self.terrain_curriculum is not None:
+            ended = mask & (self.episode_length_buf > 0)
+            self.terrain_curriculum.update(ended, self.sim.qpos[:, 0:2], self.commands[:, 0:2])
+            self.env_origins.copy_(self.terrain_curriculum.env_origins())
+        counter = self.common_step_counter
+        if self.command_curriculum is not None and counter > 0 and counter % self.command_curriculum_interval == 0:
+            self.command_curriculum.update(self._tracking_fraction())
+
+    def _after_reset(self, mask: torch.Tensor) -> None:
+        """New physical parameters for the new episodes (gains for every env: unchanged rows stay)."""
+        randomizer = self.domain_rand
+        if not randomizer.active:
+            return
+        randomizer.resample(mask)
+        randomizer.apply(when=mask.any())
+        self.kp.copy_(self.nominal_kp * randomizer.kp_factor)
+        self.kd.copy_(self.nominal_kd * randomizer.kd_factor)
+        self._set_gains()
+
+    def _initial_state(self) -> tuple[torch.Tensor, torch.Tensor]:
+        qpos, qvel = super()._initial_state()
+        if self.terrain_curriculum is not None:
+            qpos[:, 0:2] = self.terrain_curriculum.spawn_xy()
+        return qpos, qvel
+
+    def _command_ranges(self) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.command_curriculum is None:
+            return super()._command_ranges()
+        return self.command_curriculum.lows, self.command_curriculum.highs
+
+    def _episode_log(self, dones: torch.Tensor) -> dict[str, torch.Tensor]:
+        log = super()._episode_log(dones)
+        if self.terrain_curriculum is not None:
+            log.update(self.terrain_curriculum.log())
+        if self.command_curriculum is not None:
+            log.update(self.command_curriculum.log())
+        return log
+
+    # ------------------------------------------------------------------------------------------------
+    def _tracking_fraction(self) -> torch.Tensor:
+        """[3] mean tracking reward per second of the envs' last finished episodes over its weight, for the
+        (vx, vy, yaw rate) commands: 1 is perfect tracking for a whole episode."""
+        weights = self.cfg.rewards.weights
+        lin = self.last_episode_sums["tracking_lin_vel"].mean() / weights["tracking_lin_vel"]
+        ang = self.last_episode_sums["tracking_ang_vel"].mean() / weights["tracking_ang_vel"]
+        return torch.stack([lin, lin, ang])
