@@ -6,7 +6,7 @@ Prints one JSON line per measurement:
 - ``env``: policy steps per second of the env alone with random actions (``env_throughput.measure``);
 - ``train``: env steps per second of rsl-rl's learning loop (rollout with the policy + PPO update), timed
   over ``--iterations`` after ``--warmup`` iterations, with the split between collection and learning;
-and their ratio. ``--profile out.json`` also writes a torch profiler trace of two training iterations.
+and their ratio. ``--profile`` also prints torch profiler totals of two more training iterations.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ class _TimedRunner(BarlowRunner):
 
 
 def train_throughput(task: str, algo: str, num_envs: int, iterations: int, warmup: int, device: str,
-                     profile: str | None = None) -> dict:
+                     profile: bool = False) -> dict:
     run = resolve(task=task, algo=algo, flags={"env.num_envs": num_envs})
     runner = _TimedRunner.build(run, device)  # no log dir: nothing is written
     env, cfg = runner.env, runner.cfg
@@ -58,7 +58,6 @@ def train_throughput(task: str, algo: str, num_envs: int, iterations: int, warmu
             activities=[torch.profiler.ProfilerActivity.CPU, torch.profiler.ProfilerActivity.CUDA]
         ) as prof:
             runner.learn(2)
-        prof.export_chrome_trace(profile)
         print(prof.key_averages().table(sort_by="cuda_time_total" if env.device.type == "cuda" else "cpu_time_total",
                                         row_limit=25))
     return {
@@ -82,7 +81,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--env_steps", type=int, default=200)
     parser.add_argument("--device", default=tron1_env.registry.default_device())
-    parser.add_argument("--profile", default=None)
+    parser.add_argument("--profile", action="store_true")
     args = parser.parse_args()
     physics = measure(args.task, args.num_envs, args.env_steps, args.device)
     print(json.dumps({"env": physics}))
