@@ -84,7 +84,13 @@ def main(argv: list[str] | None = None) -> None:
         runner.set_log_dir(run_dir)
         print(f"Training {run.task} with {run.algo} on {device}: {run.env.num_envs} envs, "
               f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
-    runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
+    try:
+        runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
+    except KeyboardInterrupt:  # nothing is lost: keep the last completed iteration
+        checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
+        runner.save(str(checkpoint))
+        print(f"\nInterrupted: saved {checkpoint}. Continue with --resume --load_run {run_dir.name}")
+        return 130
     print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
 
 
