@@ -1,9 +1,9 @@
 """tron1_rough on a GPU: which set_const mode the driver allows, per-world constants against mj_setConst,
 the conditional skip, step timings (rough, rough without DR, flat) and buffer use in a random rollout.
 
-    python benchmarks/_rough_gpu_check.py      # 4096 envs on cuda:0; writes $OUT/result.json (or /tmp)
+    python benchmarks/rough_gpu_check.py      # 4096 envs on cuda:0; writes $OUT/result.json (or /tmp)
 
-Not yet run: no GPU could be had when it was written. Rename or delete once its results are recorded.
+Not yet run: no GPU could be had when it was written.
 """
 
 import copy
