@@ -134,6 +134,10 @@ class LeggedRobot(VecEnv):
         self.last_contacts = zeros(n, 2, dtype=torch.bool)
         self.blowup_buf = zeros(n, dtype=torch.bool)
         self.gait_offsets = torch.tensor(cfg.gait.offsets, device=dev)
+        self.gravity_dir = torch.tensor(GRAVITY_DIR, device=dev).expand(n, 3)
+        cmd = cfg.commands
+        self.command_lows = torch.tensor([cmd.lin_vel_x[0], cmd.lin_vel_y[0], cmd.ang_vel_yaw[0]], device=dev)
+        self.command_highs = torch.tensor([cmd.lin_vel_x[1], cmd.lin_vel_y[1], cmd.ang_vel_yaw[1]], device=dev)
 
         # One observation frame (Table I) and the noise scale of each of its 38 entries.
         s, noise = obs_cfg.scales, obs_cfg.noise
@@ -214,8 +218,7 @@ class LeggedRobot(VecEnv):
         self.base_quat = sim.qpos[:, 3:7]
         self.base_lin_vel = quat_rotate_inverse(self.base_quat, sim.qvel[:, 0:3])
         self.base_ang_vel = sim.qvel[:, 3:6]  # MuJoCo's free-joint angular velocity is in the body frame
-        gravity = torch.tensor(GRAVITY_DIR, device=self.device).expand(self.num_envs, 3)
-        self.projected_gravity = quat_rotate_inverse(self.base_quat, gravity)
+        self.projected_gravity = quat_rotate_inverse(self.base_quat, self.gravity_dir)
         self.joint_pos = sim.qpos[:, self.qpos_ids]
         self.joint_vel = sim.qvel[:, self.dof_ids]
         self.gait_phase = (self.episode_length_buf * self.dt * self.cfg.gait.frequency) % 1.0
@@ -333,10 +336,7 @@ class LeggedRobot(VecEnv):
 
     def _command_ranges(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Lower and upper bounds [3] of (vx, vy, yaw rate) that new commands are drawn from."""
-        cmd = self.cfg.commands
-        lows = torch.tensor([cmd.lin_vel_x[0], cmd.lin_vel_y[0], cmd.ang_vel_yaw[0]], device=self.device)
-        highs = torch.tensor([cmd.lin_vel_x[1], cmd.lin_vel_y[1], cmd.ang_vel_yaw[1]], device=self.device)
-        return lows, highs
+        return self.command_lows, self.command_highs
 
     def _initial_state(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Candidate reset state for every env: ``qpos`` [N, nq], ``qvel`` [N, nv] (only masked rows are used)."""
