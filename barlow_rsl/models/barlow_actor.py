@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import torch
-import torch.nn as nn
 from tensordict import TensorDict
 
 from rsl_rl.models import MLPModel, RNNModel
@@ -28,6 +27,9 @@ class BarlowActor(HistoryEncodingMixin, RNNModel):
 
     The encoder is trained end to end by the PPO loss (through ``z_t``) and by the Barlow loss.
     """
+
+    export_class = ExportableRecurrentPolicy
+    """Export graph (inputs ``policy, history, h_in``; outputs ``actions, h_out``)."""
 
     def __init__(
         self,
@@ -87,16 +89,3 @@ class BarlowActor(HistoryEncodingMixin, RNNModel):
     def project(self, z: torch.Tensor) -> torch.Tensor:
         """Barlow projector. Shape: ``[..., 16] -> [..., 64]``."""
         return self.projector(z)
-
-    def update_normalization(self, obs: TensorDict) -> None:
-        """Update the policy and the history normalizers (``obs`` flat, batch ``[B]``)."""
-        super().update_normalization(obs)
-        self.update_history_normalization(obs)
-
-    def as_jit(self) -> nn.Module:
-        """Stateless TorchScript-able graph, see :mod:`barlow_rsl.models.exportable`."""
-        return ExportableRecurrentPolicy(self)
-
-    def as_onnx(self, verbose: bool = False) -> nn.Module:
-        """Same graph as :meth:`as_jit` (inputs ``policy, history, h_in``; outputs ``actions, h_out``)."""
-        return ExportableRecurrentPolicy(self)

@@ -21,8 +21,12 @@ class HistoryEncodingMixin:
     own :class:`~rsl_rl.modules.EmpiricalNormalization` (per observation set, like rsl-rl); the previous window goes
     through the same normalizer so that both views of the self-supervised losses are encoded identically.
 
-    Call :meth:`_init_history` at the end of ``__init__`` (after the rsl-rl parent constructor).
+    Call :meth:`_init_history` at the end of ``__init__`` (after the rsl-rl parent constructor), and set
+    :attr:`export_class` to the stateless graph that :meth:`as_jit` / :meth:`as_onnx` return.
     """
+
+    export_class: type[nn.Module]
+    """A class of :mod:`barlow_rsl.models.exportable`, built from the model for TorchScript and ONNX."""
 
     history_obs_groups: list[str]
     history_prev_obs_groups: list[str] | None
@@ -69,6 +73,19 @@ class HistoryEncodingMixin:
     def encode(self, history: torch.Tensor) -> torch.Tensor:
         """Normalize (if enabled) and encode a raw window. Shape: ``[..., history_dim] -> [..., latent_z_dim]``."""
         return self.history_encoder(self.history_normalizer(history))
+
+    def update_normalization(self, obs: TensorDict) -> None:
+        """Update the model's own and the history normalizers (``obs`` flat, batch ``[B]``)."""
+        super().update_normalization(obs)  # type: ignore[misc]
+        self.update_history_normalization(obs)
+
+    def as_jit(self) -> nn.Module:
+        """Stateless TorchScript-able graph, see :mod:`barlow_rsl.models.exportable`."""
+        return self.export_class(self)
+
+    def as_onnx(self, verbose: bool = False) -> nn.Module:
+        """Same graph as :meth:`as_jit`."""
+        return self.export_class(self)
 
     def update_history_normalization(self, obs: TensorDict) -> None:
         """Update the window normalizer from a flat batch of observations (``obs`` with batch ``[B]``)."""

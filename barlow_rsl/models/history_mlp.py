@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import torch
-import torch.nn as nn
 from tensordict import TensorDict
 
 from rsl_rl.models import MLPModel
@@ -23,6 +22,9 @@ class HistoryMLPModel(HistoryEncodingMixin, MLPModel):
 
     Shapes: ``obs[obs_set]`` ``[N, P]`` and ``obs[history_obs_set]`` ``[N, H]`` -> output ``[N, output_dim]``.
     """
+
+    export_class = ExportableFeedForwardPolicy
+    """Export graph (inputs ``policy, history``; output ``actions``)."""
 
     def __init__(
         self,
@@ -70,19 +72,6 @@ class HistoryMLPModel(HistoryEncodingMixin, MLPModel):
         if self.detach_latent:
             z = z.detach()
         return torch.cat([super().get_latent(obs), z], dim=-1)
-
-    def update_normalization(self, obs: TensorDict) -> None:
-        """Update the observation and the history normalizers (``obs`` flat, batch ``[B]``)."""
-        super().update_normalization(obs)
-        self.update_history_normalization(obs)
-
-    def as_jit(self) -> nn.Module:
-        """Stateless TorchScript-able graph, see :mod:`barlow_rsl.models.exportable`."""
-        return ExportableFeedForwardPolicy(self)
-
-    def as_onnx(self, verbose: bool = False) -> nn.Module:
-        """Same graph as :meth:`as_jit` (inputs ``policy, history``; output ``actions``)."""
-        return ExportableFeedForwardPolicy(self)
 
     def _get_latent_dim(self) -> int:
         """Input size of the head: observation set plus ``z``."""

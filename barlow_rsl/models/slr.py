@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import torch
-import torch.nn as nn
 from tensordict import TensorDict
 
 from rsl_rl.models import MLPModel
