@@ -55,25 +55,17 @@ class RunConfig:
     imports: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
-        """The plain tree (the content of ``config.yaml``: tuples become lists, as YAML would make them)."""
-        return _plain({
+        """The plain tree (the content of ``config.yaml``)."""
+        return {
             "task": self.task,
             "algo": self.algo,
             "imports": list(self.imports),
             "env": to_dict(self.env),
             "train": to_dict(self.train),
-        })
+        }
 
     def save(self, path: str | Path) -> None:
         save_yaml(self.to_dict(), path)
-
-
-def _plain(node: Any) -> Any:
-    if isinstance(node, dict):
-        return {k: _plain(v) for k, v in node.items()}
-    if isinstance(node, (list, tuple)):
-        return [_plain(v) for v in node]
-    return node
 
 
 def import_modules(names: list[str]) -> None:

@@ -69,7 +69,8 @@ def _convert(value: Any, tp, path: str):
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"'{path}' must be a list, got {value!r}.")
         (item_tp, *_) = typing.get_args(tp) or (Any,)
-        return [_convert(v, item_tp, f"{path}[{i}]") for i, v in enumerate(value)]
+        items = [_convert(v, item_tp, f"{path}[{i}]") for i, v in enumerate(value)]
+        return tuple(items) if origin is tuple else items  # YAML gives lists: a tuple field stays a tuple
     if origin is dict:
         if not isinstance(value, dict):
             raise ConfigError(f"'{path}' must be a mapping, got {value!r}.")
@@ -108,8 +109,16 @@ def from_dict(cls: type[T], data: dict, path: str = "") -> T:
 
 
 def to_dict(cfg) -> dict:
-    """A plain (YAML-serialisable) dict of a dataclass config."""
-    return dataclasses.asdict(cfg)
+    """A plain (YAML-serialisable) dict of a dataclass config: tuples become lists, as YAML writes them."""
+    return _plain(dataclasses.asdict(cfg))
+
+
+def _plain(node: Any) -> Any:
+    if isinstance(node, dict):
+        return {k: _plain(v) for k, v in node.items()}
+    if isinstance(node, (list, tuple)):
+        return [_plain(v) for v in node]
+    return node
 
 
 def merge(cfg: T, updates: dict, path: str = "") -> T:
