@@ -5,7 +5,7 @@
 - :mod:`barlowwalk.run_dir`: run directories, finding runs and checkpoints
 - :mod:`barlowwalk.runner`: ``BarlowRunner``, rsl-rl's ``OnPolicyRunner`` with atomic checkpoints and a one-line log
 - :mod:`barlowwalk.checkpoint`: atomic checkpoint writes, reading a checkpoint and the run config it carries
-- :mod:`barlowwalk.console`: the one-line-per-iteration console report (rsl-rl's logger otherwise)
+- :mod:`barlowwalk.logger`: rsl-rl's logger with one console line per iteration and no host sync per env step
 - :mod:`barlowwalk.evaluate`: ``evaluate(env, policy, num_steps, command)``, the play metrics
 - :mod:`barlowwalk.exporting`: export metadata (joint order, gains, scales, ...) and the ONNX-vs-torch check
 - :mod:`barlowwalk.video`: offscreen MuJoCo video of one robot

@@ -4,7 +4,7 @@
 - ``load`` continues counting after the checkpoint's iteration: ``model_1.pt`` resumes at iteration 2, so a resumed
   run's checkpoints continue the numbering. rsl-rl's ``PPO.load`` restores the optimizer, and with it the
   (adaptive) learning rate in ``alg.learning_rate`` and the optimizer's parameter groups.
-- The console shows one line per iteration (:class:`~barlowwalk.console.OneLineLogger`).
+- The console shows one line per iteration, and episode statistics stay on the device (:class:`~barlowwalk.logger.RunLogger`).
 - The code state rsl-rl stores in ``<run>/git/`` is this repository's.
 - The log directory can be given after construction (:meth:`set_log_dir`), so nothing is written before the env,
   the models and the checkpoint have all loaded.
@@ -17,7 +17,7 @@ from pathlib import Path
 from rsl_rl.runners import OnPolicyRunner
 
 from barlowwalk.checkpoint import atomic_save
-from barlowwalk.console import OneLineLogger
+from barlowwalk.logger import RunLogger
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,7 +29,7 @@ class BarlowRunner(OnPolicyRunner):
     def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu", run_config: dict | None = None):
         super().__init__(env, train_cfg, log_dir, device)
         self.run_config = run_config
-        self.logger.__class__ = OneLineLogger
+        self.logger.__class__ = RunLogger
         self.logger.git_status_repos = [str(REPO_ROOT)]
 
     @classmethod

@@ -1,0 +1,83 @@
+"""``RunLogger``: rsl-rl's own logger, with one console line per iteration and no host sync per env step.
+
+rsl-rl's :class:`~rsl_rl.utils.logger.Logger` finds the finished episodes of every env step with ``nonzero()`` and
+copies their returns to the host, which stalls the GPU 24 times per iteration. :class:`RunLogger` keeps the last
+``EPISODE_WINDOW`` finished episodes in ring buffers on the device and hands them to rsl-rl's ``rewbuffer`` /
+``lenbuffer`` once per iteration, in :meth:`log`; what is written to TensorBoard is unchanged (rsl-rl's standard
+scalars, ``Episode_Reward/<term>``, ``Metrics/...``, ``Loss/<key>`` for every key the algorithm's ``update()``
+returns, e.g. the Barlow statistics). The multi-line console report is replaced by::
+
+    [   12/1500] reward   13.52 | ep len  412.3 | 71,234 steps/s | ETA 1:02:11
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import io
+import statistics
+from collections import deque
+
+import torch
+from rsl_rl.utils.logger import Logger
+
+EPISODE_WINDOW = 100  # rsl-rl's: the console and TensorBoard show the mean of the last 100 finished episodes
+
+
+class RunLogger(Logger):
+    """rsl-rl's Logger with device-side episode statistics and a one-line console report. Its extra state is made
+    on first use, so an existing ``Logger`` may be switched to it in place (``logger.__class__ = RunLogger``)."""
+
+    _ended: torch.Tensor | None = None  # [] int64: episodes finished so far (the ring's write position)
+    _ended_returns: torch.Tensor  # [EPISODE_WINDOW + 1]; the extra slot absorbs the writes of unfinished envs
+    _ended_lengths: torch.Tensor  # [EPISODE_WINDOW + 1]
+
+    def process_env_step(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict,
+                         intrinsic_rewards: torch.Tensor | None = None) -> None:
+        """Accumulate the step's rewards [N] and record the episodes that ``dones`` [N] ended, on the device."""
+        if self.writer is None or intrinsic_rewards is not None:  # RND's extra buffers: rsl-rl's own bookkeeping
+            return super().process_env_step(rewards, dones, extras, intrinsic_rewards)
+        if "episode" in extras:
+            self.ep_extras.append(extras["episode"])
+        elif "log" in extras:
+            self.ep_extras.append(extras["log"])
+        if self._ended is None:
+            self._ended = torch.zeros((), dtype=torch.long, device=self.device)
+            self._ended_returns = torch.zeros(EPISODE_WINDOW + 1, device=self.device)
+            self._ended_lengths = torch.zeros(EPISODE_WINDOW + 1, device=self.device)
+        self.cur_reward_sum += rewards
+        self.cur_episode_length += 1
+        done = dones > 0
+        # The k-th episode ever finished goes to slot k mod EPISODE_WINDOW; envs still running write the spare slot.
+        order = self._ended + torch.cumsum(done, 0) - 1
+        slot = torch.where(done, order % EPISODE_WINDOW, EPISODE_WINDOW)
+        self._ended_returns.scatter_(0, slot, self.cur_reward_sum)
+        self._ended_lengths.scatter_(0, slot, self.cur_episode_length)
+        self._ended += done.sum()
+        self.cur_reward_sum.masked_fill_(done, 0.0)
+        self.cur_episode_length.masked_fill_(done, 0.0)
+
+    def log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float, *args, **kwargs):
+        """Write rsl-rl's scalars (its console block is swallowed), then print one line."""
+        if self._ended is not None:  # one host sync per iteration
+            count = min(int(self._ended), EPISODE_WINDOW)
+            self.rewbuffer = deque(self._ended_returns[:count].tolist(), maxlen=EPISODE_WINDOW)
+            self.lenbuffer = deque(self._ended_lengths[:count].tolist(), maxlen=EPISODE_WINDOW)
+        with contextlib.redirect_stdout(io.StringIO()):
+            super().log(it, start_it, total_it, collect_time, learn_time, *args, **kwargs)
+        if self.writer is None:
+            return
+        print(self.format_line(it, start_it, total_it, collect_time + learn_time), flush=True)
+
+    def format_line(self, it: int, start_it: int, total_it: int, iteration_time: float) -> str:
+        steps = self.cfg["num_steps_per_env"] * self.num_envs * self.gpu_world_size
+        done = it + 1 - start_it
+        eta = datetime.timedelta(seconds=round(self.tot_time / done * (total_it - it - 1)))
+        # No episode has ended yet in the first iterations: "-".
+        reward = f"{statistics.mean(self.rewbuffer):8.2f}" if self.rewbuffer else f"{'-':>8}"
+        length = f"{statistics.mean(self.lenbuffer):6.1f}" if self.lenbuffer else f"{'-':>6}"
+        width = len(str(total_it))
+        return (
+            f"[{it + 1:>{width}}/{total_it}] reward {reward} | ep len {length} | "
+            f"{steps / iteration_time:9,.0f} steps/s | ETA {eta}"
+        )

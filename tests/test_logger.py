@@ -1,0 +1,33 @@
+"""RunLogger keeps the same episode statistics as rsl-rl's Logger, without syncing per step."""
+
+from __future__ import annotations
+
+import torch
+from rsl_rl.utils.logger import Logger
+from torch.utils.tensorboard import SummaryWriter
+
+from barlowwalk.logger import EPISODE_WINDOW, RunLogger
+
+
+def _logger(cls, num_envs, log_dir):
+    cfg = {"algorithm": {}, "num_steps_per_env": 4}
+    logger = cls(None, cfg, {}, num_envs, False, 1, 0, "cpu")
+    logger.writer = SummaryWriter(str(log_dir))
+    return logger
+
+
+def test_episode_window_matches_rsl_rl(tmp_path):
+    num_envs, generator = 37, torch.Generator().manual_seed(0)
+    ours, theirs = _logger(RunLogger, num_envs, tmp_path / "a"), _logger(Logger, num_envs, tmp_path / "b")
+    for step in range(300):
+        rewards = torch.randn(num_envs, generator=generator)
+        dones = (torch.rand(num_envs, generator=generator) < 0.05).float()
+        extras = {"log": {"step": torch.tensor(float(step))}}
+        ours.process_env_step(rewards, dones, extras)
+        theirs.process_env_step(rewards, dones, extras)
+        if step in (3, 40, 299):  # before, around and well after the window fills
+            ours.log(step, 0, 300, 0.1, 0.1, {}, 1e-3, torch.ones(2), None)
+            assert sorted(ours.rewbuffer) == sorted(theirs.rewbuffer)
+            assert sorted(ours.lenbuffer) == sorted(theirs.lenbuffer)
+    assert len(ours.rewbuffer) == EPISODE_WINDOW
+    torch.testing.assert_close(ours.cur_reward_sum, theirs.cur_reward_sum)
