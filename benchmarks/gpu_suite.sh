@@ -13,4 +13,4 @@ timeout 240 python benchmarks/env_throughput.py --task tron1_flat --num_envs 102
 timeout 200 python benchmarks/train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 \
   --iterations 10 --warmup 2 --device cuda:0 --profile 2>&1 | tee "$OUT/train_flat.log"
 timeout 200 python benchmarks/rough_gpu_check.py 2>&1 | tee "$OUT/rough.log"
-timeout 150 python -m pytest -q -x tests/test_barlow_cuda.py 2>&1 | tee "$OUT/cuda_tests.log"
+timeout 200 python -m pytest -q tests/test_env_cuda.py tests/test_barlow_cuda.py 2>&1 | tee "$OUT/cuda_tests.log"
