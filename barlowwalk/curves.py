@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> None:
     minutes = wall_clock_minutes(curves)
     last = max(curves["reward"], default=None)
     if last is not None:
-        print(f"{len(curves['reward'])} iterations, last {last}: reward {curves['reward'][last]:.2f}, "
+        print(f"{len(minutes)} iterations, last {last}: reward {curves['reward'][last]:.2f}, "
               f"episode length {curves['episode_length'].get(last, float('nan')):.1f}, "
               f"{minutes.get(last, float('nan')):.1f} training minutes. Wrote {args.out}")
 

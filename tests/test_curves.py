@@ -29,7 +29,7 @@ def test_resumed_runs_merge_into_one_curve(tmp_path, capsys):
     out = tmp_path / "curves.png"
     main([str(tmp_path / "first"), str(tmp_path / "resumed"), "--out", str(out)])
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "10 iterations" in capsys.readouterr().out
+    assert "10 iterations, last 9" in capsys.readouterr().out
 
 
 def test_a_directory_without_events_is_named(tmp_path):
