@@ -1,7 +1,8 @@
 """End to end through the real command line: ``train.py`` and ``play.py`` as subprocesses, on the CPU.
 
-Four subprocesses in all (each pays Python + warp start-up): train, resume, play (+ export, + video when the
-machine can render), and a bad ``--set``. The rest are in-process checks of the same config machinery.
+Six subprocesses in all (each pays Python + warp start-up): train, resume, play (+ export, + video when the
+machine can render), a bad ``--set`` and two chunks of scripts/train_in_chunks.sh. The rest are in-process checks
+of the same config machinery.
 """
 
 from __future__ import annotations
@@ -246,3 +247,16 @@ def test_play_policy_file_outside_a_run_directory(trained, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "Evaluation: 2 envs x 5 steps" in out and "distance" in out
     assert (policy.parent / "exported" / "policy.onnx").is_file()
+
+
+def test_train_in_chunks_resumes_the_newest_run(tmp_path):
+    from barlowwalk.curves import read_curves
+
+    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path), "--task", "tron1_flat",
+             "--num_envs", "8", "--max_iterations", "1"]
+    outputs = [subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900) for _ in range(2)]
+    assert [p.returncode for p in outputs] == [0, 0], outputs[-1].stderr[-3000:]
+    assert "Resuming" not in outputs[0].stdout and "at iteration 1," in outputs[1].stdout
+    runs = sorted((tmp_path / "tron1_flat").iterdir())
+    assert len(runs) == 2
+    assert sorted(read_curves(runs)["collection_time"]) == [0, 1]  # one curve across the two runs
