@@ -69,7 +69,7 @@ def plot(curves: dict[str, dict[int, float]], out: str | Path, title: str = "") 
         axis.set_xlabel("iteration")
         axis.set_ylabel(label)
         axis.grid(alpha=0.3)
-        if not isinstance(names, str):
+        if not isinstance(names, str) and axis.lines:
             axis.legend()
         if minutes:
             top = axis.secondary_xaxis("top", functions=(_interpolator(minutes), _interpolator(minutes, inverse=True)))
