@@ -5,7 +5,10 @@ copies their returns to the host, which stalls the GPU 24 times per iteration. :
 ``EPISODE_WINDOW`` finished episodes in ring buffers on the device and hands them to rsl-rl's ``rewbuffer`` /
 ``lenbuffer`` once per iteration, in :meth:`log`; what is written to TensorBoard is unchanged (rsl-rl's standard
 scalars, ``Episode_Reward/<term>``, ``Metrics/...``, ``Loss/<key>`` for every key the algorithm's ``update()``
-returns, e.g. the Barlow statistics). The multi-line console report is replaced by::
+returns, e.g. the Barlow statistics). So that a resumed run's curves continue those of the run it resumes, the window
+travels in checkpoints (:meth:`episode_window`), and when learning starts with randomized episode lengths (rsl-rl's
+``init_at_random_ep_len``) the first episodes that end in a time-out are not recorded: the randomization cut them short.
+The multi-line console report is replaced by::
 
     [   12/1500] reward   13.52 | ep len  412.3 | 71,234 steps/s | ETA 1:02:11
 """
@@ -28,9 +31,34 @@ class RunLogger(Logger):
     """rsl-rl's Logger with device-side episode statistics and a one-line console report. Its extra state is made
     on first use, so an existing ``Logger`` may be switched to it in place (``logger.__class__ = RunLogger``)."""
 
-    _ended: torch.Tensor | None = None  # [] int64: episodes finished so far (the ring's write position)
-    _ended_returns: torch.Tensor  # [EPISODE_WINDOW + 1]; the extra slot absorbs the writes of unfinished envs
+    _ended: torch.Tensor | None = None  # [] int64: episodes recorded so far (the ring's write position)
+    _ended_returns: torch.Tensor  # [EPISODE_WINDOW + 1]; the extra slot absorbs the writes of unrecorded envs
     _ended_lengths: torch.Tensor  # [EPISODE_WINDOW + 1]
+    _partial: torch.Tensor | None = None  # [N] bool: the env's current episode is not to be recorded
+
+    def start_episodes(self, partial: bool) -> None:
+        """Learning starts: with ``partial`` (episode lengths were randomized), each env's current episode is not
+        recorded if it ends in a time-out (``extras["time_outs"]``; without that key, however it ends)."""
+        self._make_buffers()
+        self._partial = torch.full((self.num_envs,), partial, dtype=torch.bool, device=self.device)
+
+    def episode_window(self) -> dict[str, torch.Tensor]:
+        """The last finished episodes' returns and lengths (CPU tensors), for a checkpoint."""
+        self._make_buffers()
+        return {"ended": self._ended.cpu(), "returns": self._ended_returns.cpu(), "lengths": self._ended_lengths.cpu()}
+
+    def load_episode_window(self, window: dict[str, torch.Tensor]) -> None:
+        """Continue from :meth:`episode_window`'s result."""
+        self._make_buffers()
+        self._ended.copy_(window["ended"])
+        self._ended_returns.copy_(window["returns"])
+        self._ended_lengths.copy_(window["lengths"])
+
+    def _make_buffers(self) -> None:
+        if self._ended is None:
+            self._ended = torch.zeros((), dtype=torch.long, device=self.device)
+            self._ended_returns = torch.zeros(EPISODE_WINDOW + 1, device=self.device)
+            self._ended_lengths = torch.zeros(EPISODE_WINDOW + 1, device=self.device)
 
     def process_env_step(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict,
                          intrinsic_rewards: torch.Tensor | None = None) -> None:
@@ -41,25 +69,28 @@ class RunLogger(Logger):
             self.ep_extras.append(extras["episode"])
         elif "log" in extras:
             self.ep_extras.append(extras["log"])
-        if self._ended is None:
-            self._ended = torch.zeros((), dtype=torch.long, device=self.device)
-            self._ended_returns = torch.zeros(EPISODE_WINDOW + 1, device=self.device)
-            self._ended_lengths = torch.zeros(EPISODE_WINDOW + 1, device=self.device)
+        self._make_buffers()
         self.cur_reward_sum += rewards
         self.cur_episode_length += 1
         done = dones > 0
-        # The k-th episode ever finished goes to slot k mod EPISODE_WINDOW; envs still running write the spare slot.
-        order = self._ended + torch.cumsum(done, 0) - 1
-        slot = torch.where(done, order % EPISODE_WINDOW, EPISODE_WINDOW)
+        record = done
+        if self._partial is not None:  # a first episode that timed out early was cut short; one that fell was not
+            cut = self._partial & extras["time_outs"].bool() if "time_outs" in extras else self._partial
+            record = done & ~cut
+        # The k-th episode recorded goes to slot k mod EPISODE_WINDOW; the other envs write the spare slot.
+        order = self._ended + torch.cumsum(record, 0) - 1
+        slot = torch.where(record, order % EPISODE_WINDOW, EPISODE_WINDOW)
         self._ended_returns.scatter_(0, slot, self.cur_reward_sum)
         self._ended_lengths.scatter_(0, slot, self.cur_episode_length)
-        self._ended += done.sum()
+        self._ended += record.sum()
+        if self._partial is not None:
+            self._partial &= ~done
         self.cur_reward_sum.masked_fill_(done, 0.0)
         self.cur_episode_length.masked_fill_(done, 0.0)
 
     def log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float, *args, **kwargs):
         """Write rsl-rl's scalars (its console block is swallowed), then print one line."""
-        if self._ended is not None:  # one host sync per iteration
+        if self._ended is not None and int(self._ended) > 0:  # one host sync per iteration
             count = min(int(self._ended), EPISODE_WINDOW)
             self.rewbuffer = deque(self._ended_returns[:count].tolist(), maxlen=EPISODE_WINDOW)
             self.lenbuffer = deque(self._ended_lengths[:count].tolist(), maxlen=EPISODE_WINDOW)

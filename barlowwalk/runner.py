@@ -4,6 +4,8 @@
 - ``load`` continues counting after the checkpoint's iteration: ``model_1.pt`` resumes at iteration 2, so a resumed
   run's checkpoints continue the numbering. rsl-rl's ``PPO.load`` restores the optimizer, and with it the
   (adaptive) learning rate in ``alg.learning_rate`` and the optimizer's parameter groups.
+- A resumed run's reward and episode-length curves continue the checkpoint's (its window of the last finished
+  episodes travels in the checkpoint), and first episodes cut short by ``init_at_random_ep_len`` are not counted.
 - The console shows one line per iteration, and episode statistics stay on the device (:class:`~barlowwalk.logger.RunLogger`).
 - The code state rsl-rl stores in ``<run>/git/`` is this repository's.
 - The log directory can be given after construction (:meth:`set_log_dir`), so nothing is written before the env,
@@ -46,17 +48,27 @@ class BarlowRunner(OnPolicyRunner):
         """Where ``learn`` writes TensorBoard events and checkpoints."""
         self.logger.log_dir = str(log_dir)
 
+    def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
+        """rsl-rl's ``learn``; the first episodes that ``init_at_random_ep_len`` cut short do not enter the curves."""
+        self.logger.start_episodes(partial=init_at_random_ep_len)
+        super().learn(num_learning_iterations, init_at_random_ep_len)
+
     def save(self, path: str, infos: dict | None = None) -> None:
-        """rsl-rl's checkpoint dict, written atomically, with ``infos = {"config", "learning_rate", **infos}``."""
+        """rsl-rl's checkpoint dict, written atomically, with ``infos = {"config", "learning_rate",
+        "episode_window", **infos}`` (the logger's last finished episodes, so that resumed curves continue)."""
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
-        saved["infos"] = {"config": self.run_config, "learning_rate": self.alg.learning_rate, **(infos or {})}
+        saved["infos"] = {"config": self.run_config, "learning_rate": self.alg.learning_rate,
+                          "episode_window": self.logger.episode_window(), **(infos or {})}
         atomic_save(saved, path)
         self.logger.save_model(path, self.current_learning_iteration)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
-        """rsl-rl's ``load``; then the next ``learn`` starts at the iteration after the checkpoint's."""
+        """rsl-rl's ``load``; then the next ``learn`` starts at the iteration after the checkpoint's, and (when the
+        whole checkpoint is loaded) the curves continue from its window of finished episodes."""
         infos = super().load(path, load_cfg, strict, map_location)
         if load_cfg is None or load_cfg.get("iteration"):
             self.current_learning_iteration += 1
+        if load_cfg is None and infos and "episode_window" in infos:
+            self.logger.load_episode_window(infos["episode_window"])
         return infos

@@ -89,6 +89,7 @@ def test_resume_continues_iterations_and_learning_rate(trained):
     proc = run_cli("train.py", "--resume", "--log_root", str(log_root), "--load_run", "first",
                    "--num_envs", "8", "--max_iterations", "1", "--run_name", "resumed")
     last = read_checkpoint(first_run / "model_1.pt")
+    assert set(last["infos"]["episode_window"]) == {"ended", "returns", "lengths"}  # resumed curves continue
     lr = last["optimizer_state_dict"]["param_groups"][0]["lr"]
     assert f"at iteration 2, learning rate {lr:.6g}." in proc.stdout
     (resumed,) = (log_root / "tron1_flat").glob("*_resumed")
