@@ -90,8 +90,9 @@ class RunLogger(Logger):
 
     def log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float, *args, **kwargs):
         """Write rsl-rl's scalars (its console block is swallowed), then print one line."""
-        if self._ended is not None and int(self._ended) > 0:  # one host sync per iteration
-            count = min(int(self._ended), EPISODE_WINDOW)
+        ended = 0 if self._ended is None else int(self._ended)  # the one host sync per iteration
+        if ended > 0:
+            count = min(ended, EPISODE_WINDOW)
             self.rewbuffer = deque(self._ended_returns[:count].tolist(), maxlen=EPISODE_WINDOW)
             self.lenbuffer = deque(self._ended_lengths[:count].tolist(), maxlen=EPISODE_WINDOW)
         with contextlib.redirect_stdout(io.StringIO()):
