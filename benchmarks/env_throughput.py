@@ -17,10 +17,10 @@ import torch
 import tron1_env
 
 
-def measure(task: str, num_envs: int, steps: int, device: str, warmup: int = 20, **overrides) -> dict:
-    """Build ``task`` and time ``steps`` policy steps with uniform random actions in [-1, 1]."""
-    env = tron1_env.make(task, num_envs=num_envs, device=device, **overrides)
-    actions = torch.empty(num_envs, env.num_actions, device=env.device)
+def time_steps(env, steps: int, warmup: int = 20) -> float:
+    """Seconds that ``steps`` policy steps of ``env`` take with uniform random actions in [-1, 1], after ``warmup``
+    untimed steps."""
+    actions = torch.empty(env.num_envs, env.num_actions, device=env.device)
 
     def run(count: int) -> None:
         for _ in range(count):
@@ -34,7 +34,13 @@ def measure(task: str, num_envs: int, steps: int, device: str, warmup: int = 20,
         run(steps)
         if env.device.type == "cuda":
             torch.cuda.synchronize(env.device)
-        elapsed = time.perf_counter() - start
+        return time.perf_counter() - start
+
+
+def measure(task: str, num_envs: int, steps: int, device: str, warmup: int = 20, **overrides) -> dict:
+    """Build ``task`` and time ``steps`` policy steps with uniform random actions in [-1, 1]."""
+    env = tron1_env.make(task, num_envs=num_envs, device=device, **overrides)
+    elapsed = time_steps(env, steps, warmup)
     return {
         "task": task,
         "num_envs": num_envs,

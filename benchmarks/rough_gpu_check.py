@@ -20,6 +20,7 @@ import torch
 import warp as wp
 
 import tron1_env
+from env_throughput import time_steps  # this folder is on sys.path when run as a script
 
 res = {}
 OUT = os.environ.get("OUT", "/tmp")
@@ -31,17 +32,20 @@ def dump():
     print(json.dumps(res), flush=True)
 
 
+def ms_per_call(fn, calls, warm=0):
+    """Milliseconds per call of ``fn`` on the GPU, after ``warm`` untimed calls."""
+    for _ in range(warm):
+        fn()
+    torch.cuda.synchronize()
+    t = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    torch.cuda.synchronize()
+    return 1e3 * (time.perf_counter() - t) / calls
+
+
 def timeit(env, steps=100, warm=10):
-    a = torch.empty(env.num_envs, 8, device=env.device)
-    with torch.inference_mode():
-        for _ in range(warm):
-            env.step(a.uniform_(-1, 1))
-        torch.cuda.synchronize()
-        t = time.perf_counter()
-        for _ in range(steps):
-            env.step(a.uniform_(-1, 1))
-        torch.cuda.synchronize()
-    return 1e3 * (time.perf_counter() - t) / steps
+    return 1e3 * time_steps(env, steps, warm) / steps
 
 
 def section(name, fn):
@@ -106,24 +110,15 @@ def set_const_timing():
     out = {}
     for flag in (True, False):
         f = torch.tensor(flag, device=dev)
-        env.sim.set_const(f)
-        torch.cuda.synchronize()
-        t = time.perf_counter()
-        for _ in range(50):
-            env.sim.set_const(f)
-        torch.cuda.synchronize()
-        out[f"{env.sim.set_const_mode}_{flag}_ms"] = 1e3 * (time.perf_counter() - t) / 50
-    t = time.perf_counter()
-    for _ in range(10):
+        out[f"{env.sim.set_const_mode}_{flag}_ms"] = ms_per_call(lambda: env.sim.set_const(f), 50, warm=1)
+
+    def eager():
         with env.sim._on_warp():
             import mujoco_warp as mjw
             mjw.set_const(env.sim.model, env.sim.data)
-    torch.cuda.synchronize()
-    out["eager_ms"] = 1e3 * (time.perf_counter() - t) / 10
-    t = time.perf_counter()
-    for _ in range(100):
-        torch.tensor(True, device=dev).item()
-    out["host_sync_ms"] = 1e3 * (time.perf_counter() - t) / 100
+
+    out["eager_ms"] = ms_per_call(eager, 10)
+    out["host_sync_ms"] = ms_per_call(lambda: torch.tensor(True, device=dev).item(), 100)
     return out
 
 
@@ -164,13 +159,7 @@ def unconditional():
     env.sim._set_const_graph = None
     env.sim.set_const_mode = env.sim._prepare_set_const("graph")
     f = torch.tensor(True, device=dev)
-    env.sim.set_const(f)
-    torch.cuda.synchronize()
-    t = time.perf_counter()
-    for _ in range(50):
-        env.sim.set_const(f)
-    torch.cuda.synchronize()
-    return {"graph_ms": 1e3 * (time.perf_counter() - t) / 50, "step_ms": timeit(env)}
+    return {"graph_ms": ms_per_call(lambda: env.sim.set_const(f), 50, warm=1), "step_ms": timeit(env)}
 
 
 section("unconditional_graph", unconditional)
