@@ -10,6 +10,7 @@ import pytest
 import torch
 
 import tron1_env
+from mujoco_reference import lowest_sole_corner
 from tron1_env.utils.config import ConfigError
 
 N = 4
@@ -192,7 +193,7 @@ def test_masked_reset_touches_only_done_envs(env):
     assert torch.equal(env.episode_length_buf[keep], lengths[keep])
     assert torch.equal(env.commands[keep], commands[keep])
     assert env.episode_length_buf[1] == 0
-    assert env.sim.qpos[1, 2].item() == pytest.approx(env.cfg.robot.init_base_height)
+    assert lowest_sole_corner(env.sim.mjm, env.sim.qpos[1].numpy())[2] == pytest.approx(0.002, abs=1e-5)
     assert torch.all(env.actions[1] == 0)
 
 
@@ -252,3 +253,12 @@ def test_returned_observations_are_not_mutated_later(env):
         env.step(torch.randn(N, 8))
     for key in snapshot.keys():
         assert torch.equal(obs[key], snapshot[key]), key
+
+
+def test_resets_stand_the_lowest_sole_corner_just_above_the_ground(env):
+    """Whatever the joint noise, no sole starts inside the ground (or high above it): checked in plain MuJoCo."""
+    mask = torch.tensor([True, False, True, False])
+    env._reset(mask)
+    for i in mask.nonzero()[:, 0].tolist():
+        corner = lowest_sole_corner(env.sim.mjm, env.sim.qpos[i].numpy())
+        assert corner[2] == pytest.approx(env.cfg.robot.spawn_clearance, abs=1e-5)

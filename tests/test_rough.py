@@ -14,6 +14,7 @@ import pytest
 import torch
 
 import tron1_env
+from mujoco_reference import lowest_sole_corner
 from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, Pusher, PushCfg
 from tron1_env.domain_rand import dampratio_to_solref, restitution_to_dampratio
 from tron1_env.utils.config import ConfigError
@@ -118,7 +119,9 @@ def test_envs_spread_over_columns_and_spawn_on_their_tile(env):
     radius = torch.as_tensor(terrain.platform_radius)[curriculum.levels, curriculum.cols]
     offset = (env.sim.qpos[:, 0:2] - origins[:, 0:2]).abs().max(dim=1).values
     assert (offset <= radius - env.cfg.curriculum.terrain.spawn_margin + 1e-5).all()
-    torch.testing.assert_close(env.sim.qpos[:, 2], origins[:, 2] + env.cfg.robot.init_base_height)
+    for i in range(env.num_envs):  # the platform is flat: the lowest sole corner stands just above it
+        corner = lowest_sole_corner(env.sim.mjm, env.sim.qpos[i].numpy())
+        assert corner[2] == pytest.approx(float(origins[i, 2]) + env.cfg.robot.spawn_clearance, abs=1e-5)
 
 
 def test_terrain_curriculum_moves_robots_by_the_rule(env):

@@ -24,7 +24,11 @@ class RobotCfg:
     """Nominal pose the actions are offsets from (rad): the MJCF's ``home`` key, knees bent 0.2 rad more than
     at the zero pose (room to extend in swing and to absorb touchdowns, CoM 5.7 cm lower; see tron1.xml)."""
     init_base_height: float = 0.772
-    """Base height above the ground at reset (m): the soles 2 mm above the ground in the default pose."""
+    """Base height above the ground at reset before the feet are placed (m): the soles 2 mm above the ground in the
+    default pose. Every reset then moves the base vertically so that the lowest sole point is ``spawn_clearance``
+    above the terrain under it, whatever the joint noise and the terrain."""
+    spawn_clearance: float = 0.002
+    """Height of the lowest sole point above the terrain under it at reset (m)."""
     kp: list[float] = field(default_factory=lambda: [100.0, 100.0, 150.0, 45.0] * 2)
     """PD stiffness per joint (N m/rad), the paper's gains."""
     kd: list[float] = field(default_factory=lambda: [1.5, 1.5, 1.5, 0.8] * 2)

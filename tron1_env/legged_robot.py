@@ -20,6 +20,7 @@ from tron1_env.config import EnvCfg
 from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain
 from tron1_env.utils.config import ConfigError, suggest
+from tron1_env.utils.device import resolve_device
 from tron1_env.utils.math import quat_from_yaw, quat_rotate, quat_rotate_inverse, quat_yaw
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -41,9 +42,9 @@ class LeggedRobot(VecEnv):
         device: Torch device of the simulation and of every returned tensor.
     """
 
-    def __init__(self, cfg: EnvCfg, device: str = "cpu") -> None:
+    def __init__(self, cfg: EnvCfg, device: str | torch.device = "cpu") -> None:
         self.cfg = cfg
-        self.device = torch.device(device)
+        self.device = resolve_device(device)
         self.num_envs = cfg.num_envs
         self.dt = cfg.sim.dt * cfg.sim.decimation
         self.max_episode_length = int(math.ceil(cfg.episode_length_s / self.dt))
@@ -52,7 +53,7 @@ class LeggedRobot(VecEnv):
         self.terrain = Terrain(cfg.terrain) if cfg.terrain.type != "plane" else None
         self.ground = self.terrain.sampler(self.device) if self.terrain is not None else FlatGround()
         mjm = self._build_model()
-        self.sim = Simulation(mjm, self.num_envs, str(self.device), cfg.sim, self._per_world_fields())
+        self.sim = Simulation(mjm, self.num_envs, self.device, cfg.sim, self._per_world_fields())
         self._find_indices(mjm)
         self._init_buffers()
         self._prepare_rewards()
@@ -93,12 +94,33 @@ class LeggedRobot(VecEnv):
             adr = [int(self._named(mjm, "sensor", n).adr[0]) for n in names]
             return torch.tensor([[a + k for k in range(width)] for a in adr], device=self.device)
 
+        self.sole_geoms, self.sole_corners = self._sole_corners(mjm)
         self.foot_sensor_cols = sensor_columns(robot.foot_contact_sensors, 4)  # [2, 4]: found, fx, fy, fz
         self.termination_sensor_cols = sensor_columns(robot.termination_contact_sensors, 1)[:, 0]
         n = self.num_actions
         for name in ("default_joint_pos", "kp", "kd"):
             if len(getattr(robot, name)) != n:
                 raise ConfigError(f"'robot.{name}' needs {n} values, one per joint {self.joint_names}.")
+
+    def _sole_corners(self, mjm: mujoco.MjModel) -> tuple[torch.Tensor, torch.Tensor]:
+        """The foot bodies' colliding box geoms [G] and the corners of their bottom faces in the geom frame [G, 4, 3],
+        the points that can touch the ground first."""
+        geoms = [g for g in range(mjm.ngeom)
+                 if mjm.geom_bodyid[g] in self.foot_bodies.tolist() and mjm.geom_contype[g] | mjm.geom_conaffinity[g]]
+        if not geoms or any(mjm.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX for g in geoms):
+            raise ConfigError(f"'robot.foot_bodies' {self.cfg.robot.foot_bodies} need colliding box geoms (the soles),"
+                              " which reset places on the terrain.")
+        signs = torch.tensor([[1.0, 1.0, -1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, -1.0]])
+        size = torch.tensor(mjm.geom_size[geoms], dtype=torch.float)  # [G, 3] half-sizes
+        return torch.tensor(geoms, device=self.device), (size.unsqueeze(1) * signs).to(self.device)
+
+    def _lowest_sole_clearance(self) -> torch.Tensor:
+        """[N] height of the lowest sole corner above the terrain under it, from the current body poses."""
+        pos = self.sim.geom_xpos[:, self.sole_geoms]  # [N, G, 3]
+        rot = self.sim.geom_xmat[:, self.sole_geoms]  # [N, G, 3, 3]
+        corners = pos.unsqueeze(2) + torch.einsum("ngij,gcj->ngci", rot, self.sole_corners)  # [N, G, 4, 3]
+        clearance = corners[..., 2] - self.ground.sample(corners[..., :2])
+        return clearance.flatten(1).amin(dim=1)
 
     @staticmethod
     def _named(mjm: mujoco.MjModel, kind: str, name: str):
@@ -312,6 +334,11 @@ class LeggedRobot(VecEnv):
         m = mask.unsqueeze(1)
         self.sim.qpos.copy_(torch.where(m, qpos, self.sim.qpos))
         self.sim.qvel.copy_(torch.where(m, qvel, self.sim.qvel))
+        # Stand the new episodes on the terrain: with joint noise (and on rough ground) the nominal base height
+        # would put a sole up to centimetres into the ground (or above it).
+        self.sim.kinematics()
+        lift = self.cfg.robot.spawn_clearance - self._lowest_sole_clearance()
+        self.sim.qpos[:, 2] += torch.where(mask, lift, torch.zeros_like(lift))
         for buf in (self.actions, self.last_actions, self.last_last_actions, self.last_joint_vel,
                     self.last_base_vel, self.feet_air_time):
             buf.masked_fill_(m, 0.0)

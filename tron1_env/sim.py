@@ -23,6 +23,7 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
+from tron1_env.utils.device import resolve_device
 
 # Model fields MuJoCo Warp derives from masses, inertias and CoMs: per-world (batched) wherever body_mass,
 # body_inertia or body_ipos are, so that ``set_const`` writes each world's own values.
@@ -55,7 +56,7 @@ class Simulation:
     Args:
         mjm: The compiled host model (solver options are taken from ``cfg``).
         num_envs: Number of worlds N.
-        device: Torch device string, ``"cpu"`` or ``"cuda[:k]"``.
+        device: Torch device, ``"cpu"``, ``"cuda"``, ``"cuda:k"`` or a ``torch.device``.
         cfg: Physics settings.
         per_world_fields: Model fields given a leading N dimension, so they can differ per world
             (e.g. ``actuator_gainprm`` for per-env PD gains); see :attr:`model_views`.
@@ -65,7 +66,7 @@ class Simulation:
         self,
         mjm: mujoco.MjModel,
         num_envs: int,
-        device: str,
+        device: str | torch.device,
         cfg: SimCfg,
         per_world_fields: tuple[str, ...] = (),
     ) -> None:
@@ -73,7 +74,7 @@ class Simulation:
         wp.config.log_level = wp.LOG_WARNING
         self.cfg = cfg
         self.num_envs = num_envs
-        self.device = torch.device(device)
+        self.device = resolve_device(device)
         self.wp_device = wp.device_from_torch(self.device)
         self.mjm = mjm
         apply_sim_options(mjm, cfg)
@@ -90,6 +91,8 @@ class Simulation:
         self.xpos = wp.to_torch(d.xpos)  # [N, nbody, 3]
         self.xquat = wp.to_torch(d.xquat)  # [N, nbody, 4] (w, x, y, z)
         self.xmat = wp.to_torch(d.xmat)  # [N, nbody, 3, 3]
+        self.geom_xpos = wp.to_torch(d.geom_xpos)  # [N, ngeom, 3]
+        self.geom_xmat = wp.to_torch(d.geom_xmat)  # [N, ngeom, 3, 3]
         self.cvel = wp.to_torch(d.cvel)  # [N, nbody, 6] (angular, linear) at subtree_com of the root
         self.subtree_com = wp.to_torch(d.subtree_com)  # [N, nbody, 3]
         self.xfrc_applied = wp.to_torch(d.xfrc_applied)  # [N, nbody, 6] (force, torque) in world frame
@@ -125,6 +128,11 @@ class Simulation:
         self._reset_mask.copy_(mask)
         with self._on_warp():
             mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
+
+    def kinematics(self) -> None:
+        """Recompute body and geom poses (``xpos``, ``xmat``, ``geom_xpos``, ``geom_xmat``) from ``qpos``."""
+        with self._on_warp():
+            mjw.kinematics(self.model, self.data)
 
     def forward(self) -> None:
         """Recompute derived quantities (kinematics, sensors) of the current state of every world."""

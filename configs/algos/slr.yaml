@@ -69,7 +69,7 @@ actor:
   activation: elu
   obs_normalization: false
   distribution_cfg:
-    class_name: rsl_rl.modules:GaussianDistribution
+    class_name: barlow_rsl.modules:SyncFreeGaussianDistribution  # rsl-rl's, sampled without a host sync
     init_std: 1.0
     std_type: scalar
 
