@@ -34,6 +34,8 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import unpad_trajectories
 
+from barlow_rsl.storage import TrajectoryRolloutStorage
+
 SUPPORTED_RSL_RL_VERSION = "5.5.1"
 
 
@@ -100,6 +102,8 @@ class AuxLossPPO(PPO):
                 f" {installed}: check barlow_rsl/algorithms/aux_loss.py and run tests/test_barlow_algorithms.py."
             )
         super().__init__(*args, symmetry_cfg=None, **kwargs)
+        if type(self.storage) is RolloutStorage:
+            self.storage.__class__ = TrajectoryRolloutStorage  # the same batches, without per-trajectory copies
         self.aux_loss_coef = float(aux_loss_coef)
         self.symmetry = AuxLossSlot(self._batch_aux_loss, self.aux_loss_coef)  # type: ignore[assignment]
 
