@@ -44,7 +44,8 @@ def only(*terms: str) -> dict:
 
 @pytest.fixture(scope="module")
 def env():
-    return tron1_env.make("tron1_rough", num_envs=N, device="cpu", **SMALL_TERRAIN, **{"push.interval_s": 0.5})
+    return tron1_env.make("tron1_rough", num_envs=N, device="cpu", **SMALL_TERRAIN,
+                          **{"push.interval_s": 0.5, "domain_rand.mass_resampling": "reset"})
 
 
 @pytest.fixture(scope="module")
@@ -279,10 +280,22 @@ def test_randomized_values_stay_in_range_and_reach_the_model(env):
     reset_all(env)
 
 
+def test_mass_properties_are_drawn_once_by_default(flat_pair):
+    env, dr = flat_pair, flat_pair.domain_rand
+    assert env.cfg.domain_rand.mass_resampling == "startup"
+    payload, friction = dr.payload.clone(), dr.friction.clone()
+    model_mass = env.sim.model_views["body_mass"].clone()
+    assert payload.abs().min() > 0  # drawn at construction
+    reset_all(env)
+    assert torch.equal(dr.payload, payload) and torch.equal(env.sim.model_views["body_mass"], model_mass)
+    assert not torch.equal(dr.friction, friction)  # the rest is drawn at every reset
+
+
 def test_heavier_payload_raises_the_feet_contact_force(flat_pair):
     env = flat_pair
     reset_all(env)
     env.domain_rand.payload.copy_(torch.tensor([-1.0, 3.0]))
+    env.domain_rand.friction.fill_(1.0)  # a reset draws it anew: low friction lets the legs splay
     env.domain_rand.apply()
     forces = []
     for step in range(40):

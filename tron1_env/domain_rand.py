@@ -1,4 +1,5 @@
-"""Domain randomization (Table V) and pushes: per-env physics drawn at every reset, on the device.
+"""Domain randomization (Table V) and pushes: per-env physics drawn on the device (masses once, the rest at every
+reset).
 
 Nothing is rebuilt: each quantity lives in a MuJoCo Warp model field that is given one copy per world
 (``put_model(batch_sizes=...)``, see :meth:`DomainRandomizer.per_world_fields`) and is overwritten in place
@@ -15,7 +16,7 @@ through its torch view (``Simulation.model_views[name]``, shape ``[N, ...]``). W
 
 Masses, inertias and CoMs feed constants MuJoCo Warp precomputes (subtree masses, inverse weights that scale
 the constraint regularisation, ``actuator_acc0``): those are per world too and :meth:`Simulation.set_const`
-recomputes them, once per step and only when some env reset.
+recomputes them after the masses were drawn.
 
 MuJoCo has no restitution coefficient. A contact is a spring-damper in the constraint solver with
 ``solref = (timeconst, dampratio)``: stiffness ``k = 1 / (dmax^2 timeconst^2 dampratio^2)``, damping
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import torch
 
@@ -38,8 +40,8 @@ from tron1_env.utils.config import ConfigError, suggest
 
 @dataclass
 class DomainRandCfg:
-    """Table V. Each range ``[low, high]`` is sampled uniformly per env at every reset; a range set to
-    ``null`` switches that quantity off (the MJCF's value stays); ``enabled: false`` switches all off."""
+    """Table V. Each range ``[low, high]`` is sampled uniformly per env (``mass_resampling`` says when); a range
+    set to ``null`` switches that quantity off (the MJCF's value stays); ``enabled: false`` switches all off."""
 
     enabled: bool = True
     link_mass_scale: list[float] | None = field(default_factory=lambda: [0.8, 1.2])
@@ -62,6 +64,11 @@ class DomainRandCfg:
     """Factor on each joint's motor torque, drawn per joint: scales both Kp and Kd of its position actuator."""
     foot_geoms: list[str] = field(default_factory=lambda: ["foot_L", "foot_R"])
     """Geoms whose friction and restitution are randomized."""
+    mass_resampling: Literal["startup", "reset"] = "startup"
+    """When link masses, payload and CoM offset are drawn: once per env at construction (legged_gym's and Isaac
+    Lab's convention), or at every reset. ``reset`` recomputes the derived constants (``Simulation.set_const``, a
+    ~2 ms graph on an H100 at 4096 envs) on every policy step in which an env resets, which is nearly every step.
+    The other quantities are drawn at every reset either way."""
     min_dampratio: float = 0.02
     """Lower clip of the damping ratio that restitution maps to (e = 1 -> 0.02, a measured rebound of ~0.92)."""
 
@@ -156,6 +163,7 @@ class DomainRandomizer:
         self.kp_scale = torch.ones(n, mjm.nu, device=dev)
         self.kd_scale = torch.ones(n, mjm.nu, device=dev)
         self.motor_strength = torch.ones(n, mjm.nu, device=dev)
+        self._masses_drawn = False
 
     # ------------------------------------------------------------------------------------------------
     @staticmethod
@@ -192,8 +200,11 @@ class DomainRandomizer:
         return self.kd_scale * self.motor_strength
 
     # ------------------------------------------------------------------------------------------------
-    def resample(self, mask: torch.Tensor) -> None:
-        """Draw new values for the envs in ``mask`` [N] (bool); the others keep theirs."""
+    MASS_TERMS = frozenset({"link_mass_scale", "payload_mass", "base_com_offset"})
+
+    def resample(self, mask: torch.Tensor) -> bool:
+        """Draw new values for the envs in ``mask`` [N] (bool); the others keep theirs. Mass properties are drawn
+        only the first time unless ``cfg.mass_resampling == "reset"``. Returns whether they were drawn."""
         cfg, n, nu, nbody = self.cfg, self.sim.num_envs, self.sim.mjm.nu, self.sim.mjm.nbody
         draws = {
             "link_mass_scale": (self.mass_scale, lambda: self._uniform(cfg.link_mass_scale, (n, nbody))),
@@ -206,17 +217,21 @@ class DomainRandomizer:
             "kd_scale": (self.kd_scale, lambda: self._uniform(cfg.kd_scale, (n, nu))),
             "motor_strength": (self.motor_strength, lambda: self._uniform(cfg.motor_strength, (n, nu))),
         }
-        for name in sorted(self.active):
+        masses = self.cfg.mass_resampling == "reset" or not self._masses_drawn
+        self._masses_drawn = True
+        for name in sorted(self.active if masses else self.active - self.MASS_TERMS):
             values, draw = draws[name]
             new = draw()
             values.copy_(torch.where(mask.view(-1, *[1] * (values.dim() - 1)), new, values))
+        return masses and self.changes_masses
 
-    def apply(self, when: torch.Tensor | None = None) -> None:
+    def apply(self, when: torch.Tensor | None = None, masses: bool = True) -> None:
         """Write the current values of every env into the model (PD gains excepted: ``kp_factor``/``kd_factor``
-        are for the env's ``_set_gains``). ``when`` [] (bool, optional): whether masses changed this step;
-        the derived constants are recomputed only then (see :meth:`Simulation.set_const`)."""
+        are for the env's ``_set_gains``). ``masses``: also the mass properties; ``when`` [] (bool, optional):
+        whether they changed this step; the derived constants are recomputed only then
+        (see :meth:`Simulation.set_const`)."""
         views = self.sim.model_views
-        if self.changes_masses:
+        if masses and self.changes_masses:
             mass = self.nominal_mass * self.mass_scale
             base_mass = self.nominal_mass[self.base_body]
             mass[:, self.base_body] = (mass[:, self.base_body] + self.payload).clamp(min=0.1 * base_mass)

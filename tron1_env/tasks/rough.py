@@ -92,8 +92,8 @@ class LeggedRobotRough(LeggedRobot):
         randomizer = self.domain_rand
         if not randomizer.active:
             return
-        randomizer.resample(mask)
-        randomizer.apply(when=mask.any())
+        masses = randomizer.resample(mask)
+        randomizer.apply(when=mask.any(), masses=masses)
         self.kp.copy_(self.nominal_kp * randomizer.kp_factor)
         self.kd.copy_(self.nominal_kd * randomizer.kd_factor)
         self._set_gains()
