@@ -4,6 +4,9 @@ Writes ``<log_root>/<task>/<YYYY-mm-dd_HH-MM-SS>[_<run_name>]/``: ``config.yaml`
 ``python train.py --config <run>/config.yaml`` reproduces the run), TensorBoard events, and ``model_<it>.pt``
 every ``train.save_interval`` iterations and at the end. Nothing is written until the config, the env, the models
 and (with ``--resume``) the checkpoint have all loaded. ``python train.py --help`` lists the flags.
+
+``torchrun --nproc_per_node N train.py ...`` trains one policy on N GPUs (rsl-rl's multi-GPU training: one process and
+``env.num_envs`` envs per GPU, rank 0 writes the run directory; see :mod:`barlowwalk.distributed`).
 """
 
 from __future__ import annotations
@@ -38,11 +41,11 @@ def main(argv: list[str] | None = None) -> None:
     with exit_on_config_error():
         from tron1_env.utils.config import ConfigError
 
-        from barlowwalk import cli, run_config
+        from barlowwalk import cli, distributed, run_config
         from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
         from barlowwalk.runner import BarlowRunner
 
-        device = cli.resolve_device(args.device)
+        device = distributed.rank_device(args.device, cli.resolve_device(args.device))
         cli.configure_cpu_threads(device)
         run_config.import_modules(args.imports)
         config, checkpoint = resume_source(args)
@@ -72,26 +75,32 @@ def main(argv: list[str] | None = None) -> None:
         if small_cpu_default:
             print(f"Running on the CPU with {num_envs} envs (no GPU in use; --num_envs N for more).")
 
-        cli.seed_everything(run.train.seed)
+        cli.seed_everything(distributed.rank_seed(run.train.seed))
         runner = BarlowRunner.build(run, device)
         if checkpoint is not None:
             runner.load(str(checkpoint), map_location=device)
             print(f"Resuming {checkpoint} at iteration {runner.current_learning_iteration}, "
                   f"learning rate {runner.alg.learning_rate:.6g}.")
 
-        run_dir = new_run_dir(args.log_root, run.task, run.train.run_name)
-        run.save(run_dir / CONFIG_FILE)
+        main_process = distributed.world().is_main  # the only process that writes (under torchrun: rank 0)
+        run_dir = None
+        if main_process:
+            run_dir = new_run_dir(args.log_root, run.task, run.train.run_name)
+            run.save(run_dir / CONFIG_FILE)
+            print(f"Training {run.task} with {run.algo} on {distributed.describe(device)}: {run.env.num_envs} envs, "
+                  f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
+        run_dir = distributed.share_from_main(run_dir)
         runner.set_log_dir(run_dir)
-        print(f"Training {run.task} with {run.algo} on {device}: {run.env.num_envs} envs, "
-              f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
     try:
         runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
     except KeyboardInterrupt:  # nothing is lost: keep the last completed iteration
-        checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
-        runner.save(str(checkpoint))
-        print(f"\nInterrupted: saved {checkpoint}. Continue with --resume --load_run {run_dir.name}")
+        if main_process:
+            checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
+            runner.save(str(checkpoint))
+            print(f"\nInterrupted: saved {checkpoint}. Continue with --resume --load_run {run_dir.name}")
         return 130
-    print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
+    if main_process:
+        print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
 
 
 if __name__ == "__main__":

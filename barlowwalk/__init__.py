@@ -6,6 +6,7 @@
 - :mod:`barlowwalk.runner`: ``BarlowRunner``, rsl-rl's ``OnPolicyRunner`` with atomic checkpoints and a one-line log
 - :mod:`barlowwalk.checkpoint`: atomic checkpoint writes, reading a checkpoint and the run config it carries
 - :mod:`barlowwalk.logger`: rsl-rl's logger with one console line per iteration and no host sync per env step
+- :mod:`barlowwalk.distributed`: ``torchrun`` training on several GPUs (rsl-rl's): per-rank device and seed, rank 0 writes
 - :mod:`barlowwalk.evaluate`: ``evaluate(env, policy, num_steps, command)``, the play metrics
 - :mod:`barlowwalk.exporting`: export metadata (joint order, gains, scales, ...) and the ONNX-vs-torch check
 - :mod:`barlowwalk.video`: offscreen MuJoCo video of one robot

@@ -11,6 +11,11 @@ travels in checkpoints (:meth:`episode_window`), and when learning starts with r
 The multi-line console report is replaced by::
 
     [   12/1500] reward   13.52 | ep len  412.3 | 71,234 steps/s | ETA 1:02:11
+
+Under ``torchrun`` (:mod:`barlowwalk.distributed`) only rank 0 has a writer, so only rank 0 logs, as in rsl-rl: the
+episode statistics (reward, episode length, ``Episode_Reward/*``, ``Metrics/*``) and the losses are those of rank 0's
+envs and mini-batches, not all-reduced (one rank's ``num_envs`` envs are a large sample of the same distribution), while
+steps/s and total steps count every rank's steps (rank 0's times the world size).
 """
 
 from __future__ import annotations
@@ -90,6 +95,8 @@ class RunLogger(Logger):
 
     def log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float, *args, **kwargs):
         """Write rsl-rl's scalars (its console block is swallowed), then print one line."""
+        if self.writer is None:  # not rank 0 of a torchrun run: nothing to log
+            return
         ended = 0 if self._ended is None else int(self._ended)  # the one host sync per iteration
         if ended > 0:
             count = min(ended, EPISODE_WINDOW)
@@ -97,8 +104,6 @@ class RunLogger(Logger):
             self.lenbuffer = deque(self._ended_lengths[:count].tolist(), maxlen=EPISODE_WINDOW)
         with contextlib.redirect_stdout(io.StringIO()):
             super().log(it, start_it, total_it, collect_time, learn_time, *args, **kwargs)
-        if self.writer is None:
-            return
         print(self.format_line(it, start_it, total_it, collect_time + learn_time), flush=True)
 
     def format_line(self, it: int, start_it: int, total_it: int, iteration_time: float) -> str:

@@ -10,14 +10,19 @@
 - The code state rsl-rl stores in ``<run>/git/`` is this repository's.
 - The log directory can be given after construction (:meth:`set_log_dir`), so nothing is written before the env,
   the models and the checkpoint have all loaded.
+- Under ``torchrun`` (rsl-rl's multi-GPU training, see :mod:`barlowwalk.distributed`) each rank's envs get the seed
+  ``env.seed + RANK``, and on the CPU the process group uses gloo instead of rsl-rl's NCCL.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
+import torch
 from rsl_rl.runners import OnPolicyRunner
 
+from barlowwalk import distributed
 from barlowwalk.checkpoint import atomic_save
 from barlowwalk.logger import RunLogger
 
@@ -41,8 +46,23 @@ class BarlowRunner(OnPolicyRunner):
 
         from barlowwalk.train_config import train_dict
 
-        env = tron1_env.make(run.task, cfg=run.env, device=device)
+        env_cfg = dataclasses.replace(run.env, seed=distributed.rank_seed(run.env.seed))
+        env = tron1_env.make(run.task, cfg=env_cfg, device=device)
         return cls(env, train_dict(run.train), None, device, run.to_dict())
+
+    def _configure_multi_gpu(self) -> None:
+        """rsl-rl's, except that a CPU run under torchrun starts its process group on gloo (rsl-rl's demands
+        ``cuda:LOCAL_RANK`` and starts NCCL); the process group ends at exit."""
+        w = distributed.world()
+        if w.is_distributed and torch.device(self.device).type == "cpu":
+            distributed.init_cpu_process_group()
+            self.is_distributed = True
+            self.gpu_world_size, self.gpu_global_rank, self.gpu_local_rank = w.world_size, w.rank, w.local_rank
+            self.cfg["multi_gpu"] = {"global_rank": w.rank, "local_rank": w.local_rank, "world_size": w.world_size}
+        else:
+            super()._configure_multi_gpu()
+        if self.is_distributed:
+            distributed.destroy_process_group_at_exit()
 
     def set_log_dir(self, log_dir: str | Path) -> None:
         """Where ``learn`` writes TensorBoard events and checkpoints."""
