@@ -1,6 +1,7 @@
 """``torchrun --nproc_per_node 2 train.py --device cpu``: rsl-rl's multi-GPU training, on two CPU processes (gloo).
 
-One torchrun run of ``tests/distributed_train.py`` (``train.main`` that records each rank's final state) trains
+A check that rsl-rl's gradient all-reduce covers every optimized parameter (synthetic env, in process), then one
+torchrun run of ``tests/distributed_train.py`` (``train.main`` that records each rank's final state) trains
 tron1_flat for 2 iterations with 8 envs per rank; its checkpoint then resumes in this (single) process.
 """
 
@@ -18,6 +19,39 @@ REPO = Path(__file__).resolve().parents[1]
 NPROC = 2
 TRAIN_ARGS = ["--task", "tron1_flat", "--device", "cpu", "--num_envs", "8", "--max_iterations", "2",
               "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1"]
+
+
+def test_rank_device_and_seed_under_torchrun(monkeypatch):
+    from tron1_env.utils.config import ConfigError
+
+    from barlowwalk import distributed
+
+    assert (distributed.rank_device("cuda:3", "cuda:3"), distributed.rank_seed(5)) == ("cuda:3", 5)  # no torchrun
+    monkeypatch.setenv("WORLD_SIZE", "2")
+    monkeypatch.setenv("RANK", "1")
+    monkeypatch.setenv("LOCAL_RANK", "1")
+    assert distributed.rank_seed(5) == 6 and distributed.rank_device(None, "cpu") == "cpu"
+    with pytest.raises(ConfigError, match=r"--device cuda:0: .*cuda:1 here.*--device cuda"):
+        distributed.rank_device("cuda:0", "cuda:0")
+
+
+@pytest.mark.parametrize("algo", ["barlow", "ppo_no_barlow", "mlp_history", "slr"])
+def test_gradient_all_reduce_covers_every_optimized_parameter(algo, monkeypatch):
+    """rsl-rl's ``PPO.reduce_parameters`` averages the gradients of every parameter the optimizer steps, including
+    those only the auxiliary losses train (Barlow projector, SLR transition model); else ranks would drift apart."""
+    import rsl_rl.algorithms.ppo as ppo_module
+    from barlow_synthetic_env import make_runner
+
+    alg = make_runner(algo, num_envs=4).alg
+    reduced: list[torch.nn.Parameter] = []
+    monkeypatch.setattr(ppo_module, "reduce_gradients_in_buckets", lambda params, *_: reduced.extend(params))
+    alg.reduce_parameters()
+    reduced_ids = {id(p) for p in reduced}
+    assert {id(p) for group in alg.optimizer.param_groups for p in group["params"]} == reduced_ids
+    aux_only = {"barlow": "projector.", "ppo_no_barlow": "projector.", "slr": "transition_model."}.get(algo)
+    if aux_only:
+        aux = {id(p) for name, p in alg.actor.named_parameters() if name.startswith(aux_only)}
+        assert aux and aux <= reduced_ids
 
 
 @pytest.fixture(scope="module")
