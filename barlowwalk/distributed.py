@@ -104,7 +104,7 @@ def init_cpu_process_group() -> None:
 
 
 def destroy_process_group_at_exit() -> None:
-    """End the default process group when the process exits (rsl-rl leaves it open, and torch warns about that)."""
+    """End the default process group when the process exits (rsl-rl leaves it open; torch warns about an NCCL group left open)."""
     import torch.distributed as dist
 
     def destroy() -> None:
