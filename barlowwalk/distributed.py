@@ -104,7 +104,8 @@ def init_cpu_process_group() -> None:
 
 
 def destroy_process_group_at_exit() -> None:
-    """End the default process group when the process exits (rsl-rl leaves it open; torch warns about an NCCL group left open)."""
+    """End the default process group when the process exits (rsl-rl leaves it open; torch warns about an NCCL
+    group left open)."""
     import torch.distributed as dist
 
     def destroy() -> None:
