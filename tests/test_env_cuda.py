@@ -56,3 +56,20 @@ def test_rollout_loop_has_no_host_sync(tmp_path):
         finally:
             torch.cuda.set_sync_debug_mode("default")
     assert int(runner.logger._ended) > 0, "no episode ended: the reset path was not exercised"
+
+
+@pytest.mark.parametrize("task", ["tron1_flat", "tron1_rough"])
+def test_captured_torch_step_matches_eager(task):
+    """The post-physics torch code replayed as a CUDA graph gives what the eager code gives, resets included."""
+    envs = [tron1_env.make(task, num_envs=64, device="cuda", **{"sim.capture_torch": capture}) for capture in (True, False)]
+    actions = torch.randn(40, 64, 8, device="cuda", generator=torch.Generator("cuda").manual_seed(0))
+    with torch.inference_mode():
+        for step_actions in actions:
+            results = [env.step(2.0 * step_actions) for env in envs]  # large actions: falls and resets
+            (obs_g, rew_g, done_g, extras_g), (obs_e, rew_e, done_e, extras_e) = results
+            torch.testing.assert_close(rew_g, rew_e, atol=1e-5, rtol=1e-5)
+            assert torch.equal(done_g, done_e) and torch.equal(extras_g["time_outs"], extras_e["time_outs"])
+            for key in obs_e.keys():
+                torch.testing.assert_close(obs_g[key], obs_e[key], atol=1e-4, rtol=1e-4)
+    assert envs[0]._post_physics_graph.captured and not envs[1]._post_physics_graph.captured
+    assert int(envs[0].episode_length_buf.min()) < 30, "no env was reset: the reset path was not exercised"

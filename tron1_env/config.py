@@ -74,6 +74,9 @@ class SimCfg:
     """Constraint rows per world (a strict cap: rows past it would be dropped, so overflow is reported)."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
+    capture_torch: bool = True
+    """On CUDA, also replay the torch code between the physics and the resets (state, terminations, rewards) as one
+    CUDA graph (``LeggedRobot._post_physics``): ~300 kernel launches become one."""
 
 
 @dataclass

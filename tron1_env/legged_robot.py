@@ -1,8 +1,8 @@
 """The legged locomotion task: N robots in MuJoCo Warp, observed and rewarded in batched torch.
 
 One ``step`` is one 50 Hz policy step: PD targets in, ``cfg.sim.decimation`` physics substeps (one CUDA graph on
-a GPU), then state, terminations, rewards, masked resets and observations, all vectorised over environments
-with no host synchronisation. Reward terms are the ``_reward_<name>`` methods named in
+a GPU), then state, terminations and rewards (another CUDA graph on a GPU), masked resets and observations, all
+vectorised over environments with no host synchronisation. Reward terms are the ``_reward_<name>`` methods named in
 ``cfg.rewards.weights``; a task is a subclass plus a config.
 """
 
@@ -20,6 +20,7 @@ from tron1_env.config import EnvCfg
 from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain
 from tron1_env.utils.config import ConfigError, suggest
+from tron1_env.utils.cuda_graph import GraphedCall
 from tron1_env.utils.device import resolve_device
 from tron1_env.utils.math import quat_from_yaw, quat_rotate, quat_rotate_inverse, quat_yaw
 
@@ -57,6 +58,7 @@ class LeggedRobot(VecEnv):
         self._find_indices(mjm)
         self._init_buffers()
         self._prepare_rewards()
+        self._post_physics_graph = GraphedCall(self._post_physics, self.device, cfg.sim.capture_torch)
         self._set_gains()
         self._reset(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
         self.obs = self._compute_observations(torch.ones_like(self.reset_buf))
@@ -143,7 +145,7 @@ class LeggedRobot(VecEnv):
         self.kd = torch.tensor(cfg.robot.kd, device=dev).repeat(n, 1)
         self.sole_offset = torch.tensor(cfg.robot.sole_offset, device=dev)
         self.env_origins = zeros(n, 3)
-        self.episode_length_buf = zeros(n, dtype=torch.long)
+        self._episode_length = zeros(n, dtype=torch.long)
         self.reset_buf = zeros(n, dtype=torch.bool)
         self.time_out_buf = zeros(n, dtype=torch.bool)
         self.actions = zeros(n, a)
@@ -215,12 +217,7 @@ class LeggedRobot(VecEnv):
         self.sim.ctrl.copy_(self.default_joint_pos + self.cfg.robot.action_scale * self.actions)
         self._pre_physics_step()
         self.sim.step()
-        self.episode_length_buf += 1
-
-        self._update_state()
-        self._check_termination()
-        rewards = self._compute_rewards()
-        self._end_of_step_bookkeeping()
+        rewards = self._post_physics_graph().clone()
         dones = self.reset_buf.clone()
         time_outs = self.time_out_buf.clone()
         extras = {"time_outs": time_outs, "episode": self._episode_log(dones)}
@@ -229,6 +226,28 @@ class LeggedRobot(VecEnv):
         self._resample_commands((self.episode_length_buf % resample_steps == 0) & (self.episode_length_buf > 0))
         self.obs = self._compute_observations(dones)
         return self.obs, rewards, dones, extras
+
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        """[N] (long) policy steps since each env's reset."""
+        return self._episode_length
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        # In place (rsl-rl assigns it for init_at_random_ep_len): the captured graph of a step reads this tensor.
+        self._episode_length.copy_(value)
+
+    def _post_physics(self) -> torch.Tensor:
+        """Everything of a step between the physics and the resets, as pure torch without host synchronisation:
+        state, terminations, rewards [N] (returned) and the last-step buffers. On CUDA it is replayed as one CUDA
+        graph (``sim.capture_torch``), so a task that overrides the methods it calls must keep their contract
+        (:class:`~tron1_env.utils.cuda_graph.GraphedCall`): state they read is updated in place."""
+        self.episode_length_buf += 1
+        self._update_state()
+        self._check_termination()
+        rewards = self._compute_rewards()
+        self._end_of_step_bookkeeping()
+        return rewards
 
     # ------------------------------------------------------------------------------------------------
     # State
