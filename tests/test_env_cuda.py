@@ -3,6 +3,7 @@ rollout loop (policy, env step, storage, logger) makes no host synchronisation."
 
 from __future__ import annotations
 
+import mujoco_warp as mjw
 import pytest
 import torch
 from torch.utils.tensorboard import SummaryWriter
@@ -62,6 +63,8 @@ def test_rollout_loop_has_no_host_sync(tmp_path):
 def test_captured_torch_step_matches_eager(task):
     """The post-physics torch code replayed as a CUDA graph gives what the eager code gives, resets included."""
     envs = [tron1_env.make(task, num_envs=64, device="cuda", **{"sim.capture_torch": capture}) for capture in (True, False)]
+    for env in envs:  # bitwise reproducible physics (no float atomics), so that only the torch side can differ
+        env.sim.model.opt.deterministic = mjw.DeterminismType.ALL
     actions = torch.randn(40, 64, 8, device="cuda", generator=torch.Generator("cuda").manual_seed(0))
     with torch.inference_mode():
         for step_actions in actions:
