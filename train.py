@@ -16,6 +16,11 @@ import sys
 from barlowwalk.cli import exit_on_config_error, train_parser
 
 
+INIT_FROM_PARTS = {"actor": True, "critic": True, "optimizer": True, "iteration": False}
+"""What ``--init_from`` loads of a checkpoint (rsl-rl's ``load_cfg``): the models and the optimizer (with its adapted
+learning rate), not the iteration count nor the episode statistics."""
+
+
 def resume_source(args):
     """``(base config, checkpoint)``: ``--config`` and no checkpoint, or with ``--resume`` the checkpoint to load
     and (unless ``--config`` is given) its run's ``config.yaml``."""
@@ -77,6 +82,12 @@ def main(argv: list[str] | None = None) -> None:
 
         cli.seed_everything(distributed.rank_seed(run.train.seed))
         runner = BarlowRunner.build(run, device)
+        if args.init_from is not None:
+            if args.resume:
+                raise ConfigError("--init_from starts a new run from a checkpoint's weights, --resume continues a run:"
+                                  " use one of them.")
+            runner.load(args.init_from, load_cfg=INIT_FROM_PARTS, map_location=device)
+            print(f"Initialised from the weights of {args.init_from}.")
         if checkpoint is not None:
             runner.load(str(checkpoint), map_location=device)
             print(f"Resuming {checkpoint} at iteration {runner.current_learning_iteration}, "

@@ -43,6 +43,10 @@ def train_parser() -> argparse.ArgumentParser:
     _common(parser)
     parser.add_argument("--max_iterations", type=int, help="learning iterations to run (train.max_iterations)")
     parser.add_argument("--run_name", help="suffix of the run directory (train.run_name)")
+    parser.add_argument("--init_from", metavar="CHECKPOINT",
+                        help="start a new run from the weights (actor, critic, optimizer) of CHECKPOINT, e.g. a "
+                        "tron1_flat policy for tron1_rough; unlike --resume, the task, config and iteration count are "
+                        "this run's")
     parser.add_argument("--resume", action="store_true",
                         help="continue from a checkpoint (--load_run, --checkpoint) in a new run directory; its "
                         "config.yaml is the base config unless --config is given")

@@ -97,6 +97,25 @@ def test_resume_continues_iterations_and_learning_rate(trained):
     assert "[3/3]" in proc.stdout
 
 
+def test_init_from_starts_a_new_run_from_a_checkpoints_weights(trained):
+    import torch
+
+    from barlowwalk.checkpoint import read_checkpoint
+
+    log_root, first_run, _ = trained
+    source = first_run / "model_1.pt"
+    proc = run_cli("train.py", "--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "1", "--log_root",
+                   str(log_root), "--run_name", "initialised", "--init_from", str(source))
+    assert f"Initialised from the weights of {source}." in proc.stdout
+    (run_dir,) = (log_root / "tron1_flat").glob("*_initialised")
+    new, old = read_checkpoint(run_dir / "model_0.pt"), read_checkpoint(source)  # the count starts again at 0
+    for key, value in old["actor_state_dict"].items():  # one update (20 Adam steps) away from the source's
+        assert (new["actor_state_dict"][key] - value).abs().max() < 0.05, key
+    refused = run_cli("train.py", "--resume", "--init_from", str(source), "--log_root", str(log_root),
+                      expect_ok=False)
+    assert refused.returncode != 0 and "use one of them" in refused.stderr
+
+
 def test_play_prints_metrics_exports_and_onnx_matches_torch(trained):
     import onnxruntime
 
