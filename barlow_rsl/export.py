@@ -16,8 +16,9 @@ name              shape                  meaning
 ================  =====================  ==============================================================
 
 Metadata: the caller's dict (joint order, default pose, gains, scales, ...) plus ``"io"`` (the table above for this
-actor, with the observation groups feeding each input) and ``"recurrent"``. In ONNX every key is a
-``metadata_props`` entry whose value is JSON; in TorchScript the whole dict is the extra file ``metadata.json``.
+actor: ``{"inputs": [...], "outputs": [...]}``, one ``{"name", "shape", "dtype"[, "obs_groups"]}`` entry per tensor,
+in the graph's positional order) and ``"recurrent"`` (bool). Key order is kept as given. In ONNX every top-level key
+is a ``metadata_props`` entry whose value is JSON; in TorchScript the whole dict is the extra file ``metadata.json``.
 
 Running the files without this package::
 
@@ -44,7 +45,7 @@ import os
 import torch
 import torch.nn as nn
 
-__all__ = ["ExportedPolicy", "export_policy", "read_metadata"]
+__all__ = ["ExportedPolicy", "export_policy", "io_entries", "read_metadata"]
 
 METADATA_FILE = "metadata.json"
 
@@ -60,6 +61,16 @@ def _jsonable(value):
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def _io_entry(name: str, spec: dict) -> dict:
+    """One tensor of the graph's signature: name first, then shape (``-1``: batch), dtype, observation groups."""
+    return {"name": name, "shape": spec["shape"], "dtype": "float32", **{k: v for k, v in spec.items() if k != "shape"}}
+
+
+def io_entries(metadata: dict, kind: str = "inputs") -> dict[str, dict]:
+    """``{name: entry}`` of the metadata's graph inputs (or ``"outputs"``), in the graph's order."""
+    return {entry["name"]: entry for entry in metadata["io"][kind]}
 
 
 def export_policy(
@@ -89,15 +100,19 @@ def export_policy(
     if not hasattr(graph, "io_spec"):
         raise TypeError(f"{type(actor).__name__} has no barlow_rsl export graph (as_jit() must return one).")
     spec = graph.io_spec()
-    io = {"inputs": spec["inputs"], "outputs": spec["outputs"]}
+    io = {
+        "inputs": [_io_entry(name, spec["inputs"][name]) for name in graph.input_names],
+        "outputs": [_io_entry(name, spec["outputs"][name]) for name in graph.output_names],
+    }
     full_metadata = {**metadata, "io": io, "recurrent": spec["recurrent"]}
-    meta_json = json.dumps(full_metadata, sort_keys=True)
+    meta_json = json.dumps(full_metadata)
 
     os.makedirs(out_dir, exist_ok=True)
     jit_path = os.path.join(out_dir, f"{filename}.pt")
     onnx_path = os.path.join(out_dir, f"{filename}.onnx")
     with open(os.path.join(out_dir, f"{filename}.json"), "w", encoding="utf-8") as f:
-        json.dump(full_metadata, f, indent=2, sort_keys=True)
+        json.dump(full_metadata, f, indent=2)
+        f.write("\n")
 
     # TorchScript
     torch.jit.save(torch.jit.script(graph), jit_path, _extra_files={METADATA_FILE: meta_json})
@@ -121,7 +136,7 @@ def export_policy(
     model = program.model_proto
     for key, value in full_metadata.items():
         entry = model.metadata_props.add()
-        entry.key, entry.value = key, json.dumps(value, sort_keys=True)
+        entry.key, entry.value = key, json.dumps(value)
     onnx.save(model, onnx_path)
     return jit_path, onnx_path
 
@@ -166,7 +181,7 @@ class ExportedPolicy:
         """Zero the hidden state of all rows, or of ``rows`` only."""
         if not self.recurrent:
             return
-        shape = list(self.metadata["io"]["inputs"]["h_in"]["shape"])
+        shape = list(io_entries(self.metadata)["h_in"]["shape"])
         shape[1] = self.batch_size
         if rows is None or self.h is None:
             self.h = np.zeros(shape, dtype=np.float32)

@@ -9,7 +9,7 @@ import onnxruntime
 import pytest
 import torch
 
-from barlow_rsl.export import ExportedPolicy, export_policy, read_metadata
+from barlow_rsl.export import ExportedPolicy, export_policy, io_entries, read_metadata
 
 METADATA = {
     "joint_names": ["abad_L_Joint", "hip_L_Joint", "knee_L_Joint", "ankle_L_Joint",
@@ -43,12 +43,17 @@ def test_export_matches_live_actor(tmp_path, algo):
         meta = read_metadata(path)
         assert {k: meta[k] for k in METADATA} == json.loads(json.dumps(METADATA))
         assert meta["recurrent"] == actor.is_recurrent
-        assert meta["io"]["inputs"]["history"]["obs_groups"] == [HISTORY_GROUP[algo]]
+        assert io_entries(meta)["history"]["obs_groups"] == [HISTORY_GROUP[algo]]
     onnx.checker.check_model(onnx_path, full_check=True)  # self-contained, valid graph
     props = {p.key for p in onnx.load(onnx_path).metadata_props}
     assert set(METADATA) | {"io", "recurrent"} <= props
 
     session = onnxruntime.InferenceSession(onnx_path, providers=["CPUExecutionProvider"])
+    # the metadata lists the graph's inputs and outputs in the graph's positional order
+    meta = read_metadata(onnx_path)
+    assert [i["name"] for i in meta["io"]["inputs"]] == [i.name for i in session.get_inputs()]
+    assert [o["name"] for o in meta["io"]["outputs"]] == [o.name for o in session.get_outputs()]
+    assert json.loads((tmp_path / "policy.json").read_text()) == meta
     scripted = torch.jit.load(jit_path)
     env = SyntheticHistoryEnv(num_envs=3, slr_history=(algo == "slr"), seed=5)
     obs = env.get_observations()
