@@ -9,6 +9,7 @@
 - :mod:`barlowwalk.evaluate`: ``evaluate(env, policy, num_steps, command)``, the play metrics
 - :mod:`barlowwalk.exporting`: export metadata (joint order, gains, scales, ...) and the ONNX-vs-torch check
 - :mod:`barlowwalk.video`: offscreen MuJoCo video of one robot
+- :mod:`barlowwalk.sim2sim`: an exported policy in plain MuJoCo from the exported files alone (docs/deploy.md)
 - :mod:`barlowwalk.cli`: the command-line flags shared by ``train.py`` and ``play.py``
 
 Submodules are imported on use: ``import barlowwalk`` imports neither torch nor MuJoCo.
