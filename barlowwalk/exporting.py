@@ -51,6 +51,11 @@ TERM_DEFINITIONS = {
 """Unit and meaning of every term of the policy frame, by the names of :func:`policy_frame_layout`."""
 
 
+def _decimal(values: torch.Tensor) -> list[float]:
+    """A float32 tensor as the shortest decimals that read back to the same float32 (0.05, not 0.0500000007)."""
+    return [float(str(v)) for v in values.detach().cpu().numpy().astype(np.float32)]
+
+
 def _torque_limits(mjm, num_actions: int) -> list[float | None]:
     """Symmetric torque limit (N m) of each actuator, None where the model sets none."""
     limits = []
@@ -70,8 +75,8 @@ def policy_metadata(actor, env, run, source: str, iteration: int | None) -> dict
     obs_cfg, a = cfg.observations, env.num_actions
     layout = policy_frame_layout(a)
     frame_size = layout["phase_sin_cos"][1]
-    scale = env.frame_scales[3:].tolist()  # the env's own per-entry scales of the policy frame
-    noise = env.frame_noise[3:].tolist()
+    scale = _decimal(env.frame_scales[3:])  # the env's own per-entry scales of the policy frame
+    noise = _decimal(env.frame_noise[3:])
     sim_hz, control_hz = 1.0 / cfg.sim.dt, 1.0 / env.dt
     terms = [
         {"name": name, "slice": [start, stop], "unit": TERM_DEFINITIONS[name][0],
