@@ -137,10 +137,13 @@ class Controller:
         self.last_action = np.zeros(len(m["joint_names"]))
         self.q_target = self.default.copy()
         inputs = {i["name"]: i for i in m["io"]["inputs"]}
-        self.input_names = [i["name"] for i in m["io"]["inputs"]]
+        known = {m["observation"]["input"], m["history"]["input"]}
         if m.get("recurrent"):
+            known.add(m["recurrent_state"]["input"])
             shape = [1 if d == -1 else d for d in inputs[m["recurrent_state"]["input"]]["shape"]]
             self.hidden = np.zeros(shape, dtype=np.float32)  # zeros at the episode start
+        if set(inputs) != known:
+            fail(f"policy.onnx takes {sorted(inputs)}; this script feeds {sorted(known)}")
 
     def observation(self, sensors: dict[str, np.ndarray]) -> np.ndarray:
         """The policy frame [frame_size] of the current control step, in the metadata's term order."""
@@ -175,9 +178,6 @@ class Controller:
         feeds = {m["observation"]["input"]: frame[None], m["history"]["input"]: np.concatenate(self.frames)[None]}
         if self.hidden is not None:
             feeds[m["recurrent_state"]["input"]] = self.hidden
-        unknown = set(self.input_names) - set(feeds)
-        if unknown:
-            fail(f"policy.onnx has inputs this script cannot fill: {sorted(unknown)}")
         outputs = dict(zip([o.name for o in self.session.get_outputs()], self.session.run(None, feeds)))
         if self.hidden is not None:
             self.hidden = outputs[m["recurrent_state"]["output"]]

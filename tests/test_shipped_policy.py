@@ -132,3 +132,12 @@ def test_sim2sim_falls_without_the_recurrent_state_rule(monkeypatch):
     with pytest.raises(SystemExit) as exit_info:
         sim2sim.main([str(EXPORTED), "--seconds", "5"])
     assert exit_info.value.code == 1
+
+
+def test_sim2sim_names_a_missing_export(tmp_path, capsys):
+    from barlowwalk import sim2sim
+
+    with pytest.raises(SystemExit) as exit_info:
+        sim2sim.main([str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'policy.onnx'}: no such file (play.py exports it)"
