@@ -69,8 +69,8 @@ def main(argv: list[str] | None = None) -> None:
 
         configure_gl()  # before anything imports mujoco
     with exit_on_config_error():
-        from barlowwalk import cli, run_config
-        from barlowwalk.checkpoint import read_checkpoint
+        from barlowwalk import cli, run_config, validate
+        from barlowwalk.checkpoint import check_models_match, load_into, read_checkpoint
         from barlowwalk.evaluate import evaluate, format_metrics
         from barlowwalk.exporting import export, onnx_max_abs_diff
         from barlowwalk.runner import BarlowRunner
@@ -85,8 +85,12 @@ def main(argv: list[str] | None = None) -> None:
         checkpoint_path, run_dir = locate_checkpoint(args)
         checkpoint = read_checkpoint(checkpoint_path)
         run = play_config(args, checkpoint, run_dir)
+        check_models_match(checkpoint, run.to_dict()["train"], checkpoint_path)
+        out_dir = Path(args.export_dir) if args.export_dir else checkpoint_path.parent / "exported"
+        if not args.no_export:
+            validate.check_writable_dir(out_dir, "--export_dir")
         runner = BarlowRunner.build(run, device)
-        runner.load(str(checkpoint_path), load_cfg={"actor": True}, map_location=device)
+        load_into(runner, checkpoint_path, load_cfg={"actor": True}, map_location=device)
         policy = runner.get_inference_policy(device)
         env = runner.env
         recorder = None
@@ -109,7 +113,6 @@ def main(argv: list[str] | None = None) -> None:
         print(f"Video: {args.video} ({recorder.frames} frames)")
 
     if not args.no_export:
-        out_dir = Path(args.export_dir) if args.export_dir else checkpoint_path.parent / "exported"
         jit_path, onnx_path = export(policy, env, run, out_dir, str(checkpoint_path), iteration)
         diff = onnx_max_abs_diff(policy, env.get_observations(), onnx_path)
         print(f"Exported {onnx_path} and {jit_path} (ONNX vs torch: max |diff| {diff:.2e})")

@@ -9,6 +9,7 @@ and (with ``--resume``) the checkpoint have all loaded. ``python train.py --help
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from barlowwalk.cli import exit_on_config_error, train_parser
 
@@ -16,16 +17,16 @@ from barlowwalk.cli import exit_on_config_error, train_parser
 def resume_source(args):
     """``(base config, checkpoint)``: ``--config`` and no checkpoint, or with ``--resume`` the checkpoint to load
     and (unless ``--config`` is given) its run's ``config.yaml``."""
-    from tron1_env.utils.config import ConfigError, load_yaml
+    from tron1_env.utils.config import ConfigError
 
-    from barlowwalk.run_config import DEFAULT_TASK
+    from barlowwalk.run_config import DEFAULT_TASK, task_of
     from barlowwalk.run_dir import CONFIG_FILE, find_checkpoint, find_run
 
     if not args.resume:
         if args.load_run is not None or args.checkpoint is not None:
             raise ConfigError("--load_run and --checkpoint choose what --resume continues from: add --resume.")
         return args.config, None
-    task = args.task or (load_yaml(args.config).get("task") if args.config else DEFAULT_TASK)
+    task = args.task or (task_of(args.config) if args.config else DEFAULT_TASK)
     run_dir = find_run(args.log_root, task, args.load_run)
     checkpoint = find_checkpoint(run_dir, args.checkpoint)
     if args.config is None and (run_dir / CONFIG_FILE).is_file():
@@ -36,9 +37,8 @@ def resume_source(args):
 def main(argv: list[str] | None = None) -> None:
     args = train_parser().parse_args(argv)
     with exit_on_config_error():
-        from tron1_env.utils.config import ConfigError
-
-        from barlowwalk import cli, run_config
+        from barlowwalk import checkpoint as checkpoints
+        from barlowwalk import cli, recovery, run_config, validate
         from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
         from barlowwalk.runner import BarlowRunner
 
@@ -67,15 +67,18 @@ def main(argv: list[str] | None = None) -> None:
                 "train.run_name": args.run_name,
             },
         )
-        if run.train.max_iterations < 1:
-            raise ConfigError("train.max_iterations (--max_iterations) must be at least 1.")
+        validate.check_writable_dir(Path(args.log_root) / run.task, "--log_root")
+        if checkpoint is not None:
+            checkpoints.check_models_match(checkpoints.read_checkpoint(checkpoint), run.to_dict()["train"], checkpoint)
+        for stale in checkpoints.remove_stale_temp_files(Path(args.log_root) / run.task):
+            print(f"Removed {stale}, left by a run killed while saving.")
         if small_cpu_default:
             print(f"Running on the CPU with {num_envs} envs (no GPU in use; --num_envs N for more).")
 
         cli.seed_everything(run.train.seed)
         runner = BarlowRunner.build(run, device)
         if checkpoint is not None:
-            runner.load(str(checkpoint), map_location=device)
+            checkpoints.load_into(runner, checkpoint, map_location=device)
             print(f"Resuming {checkpoint} at iteration {runner.current_learning_iteration}, "
                   f"learning rate {runner.alg.learning_rate:.6g}.")
 
@@ -91,6 +94,10 @@ def main(argv: list[str] | None = None) -> None:
         runner.save(str(checkpoint))
         print(f"\nInterrupted: saved {checkpoint}. Continue with --resume --load_run {run_dir.name}")
         return 130
+    except Exception as err:  # keep the last finite weights and say how to resume
+        if not recovery.save_after_failure(runner, run_dir, err):
+            raise
+        return 1
     print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
 
 

@@ -7,30 +7,129 @@ in ``infos``, so a checkpoint copied out of its run directory (``play.py --polic
 
 from __future__ import annotations
 
+import io
 import os
+import re
 from pathlib import Path
 
 import torch
+from tron1_env.utils.config import ConfigError
+from tron1_env.utils.files import atomic_write
+
+from barlowwalk.run_dir import CHECKPOINT, checkpoints
+
+TEMP_FILE = re.compile(r"^\..+\.(\d+)\.tmp$")
 
 
 def atomic_save(obj, path: str | Path) -> None:
     """``torch.save(obj, path)`` through a temporary file in the same directory and ``os.replace``: a reader never
-    sees a half-written checkpoint, even if training is killed mid-write."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    sees a half-written checkpoint, even if training is killed mid-write. Serialised in memory first, so that a full
+    disk is an ``OSError`` naming the file (torch's writer turns it into an opaque ``RuntimeError``)."""
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    atomic_write(path, lambda f: f.write(buffer.getbuffer()), binary=True)
 
 
 def read_checkpoint(path: str | Path, map_location: str = "cpu") -> dict:
-    """The checkpoint dict at ``path``."""
-    return torch.load(path, map_location=map_location, weights_only=False)
+    """The checkpoint dict at ``path``. A file that is not one (truncated, garbage, an exported policy) is a
+    :class:`ConfigError` naming it and the newest checkpoint beside it that does load."""
+    problem = _unreadable(path, map_location)
+    if isinstance(problem, dict):
+        return problem
+    hint = ""
+    other = newest_readable(Path(path).parent, but=Path(path))
+    if other is not None:
+        hint = f" The newest checkpoint there that loads: {other} (--checkpoint {CHECKPOINT.match(other.name).group(1)})."
+    raise ConfigError(f"{path} is not a readable checkpoint ({problem}).{hint}")
+
+
+def _unreadable(path: str | Path, map_location: str = "cpu") -> dict | str:
+    """The checkpoint dict at ``path``, or why it cannot be one (a one-line reason)."""
+    try:
+        data = torch.load(path, map_location=map_location, weights_only=False)
+    except Exception as err:  # torch.load raises many types for a cut-off or foreign file (zip, pickle, EOF, ...)
+        lines = str(err).strip().splitlines()
+        return f"{type(err).__name__}: {lines[0] if lines else 'empty'}"
+    if not isinstance(data, dict) or "actor_state_dict" not in data:
+        return "no actor_state_dict: not a training checkpoint"
+    return data
+
+
+def newest_readable(directory: Path, but: Path | None = None) -> Path | None:
+    """The ``model_N.pt`` of ``directory`` with the largest ``N`` that loads (other than ``but``)."""
+    for path in reversed(checkpoints(directory).values()):
+        if (but is None or path.resolve() != but.resolve()) and isinstance(_unreadable(path), dict):
+            return path
+    return None
+
+
+def check_models_match(checkpoint: dict, train_cfg: dict, path: str | Path) -> None:
+    """Refuse a checkpoint whose algorithm, actor or critic class differs from the ones ``train_cfg`` builds (the
+    run config's ``train`` tree): its weights cannot load, and the error says which classes clash."""
+    saved = (saved_run_config(checkpoint) or {}).get("train") or {}
+    for section in ("algorithm", "actor", "critic"):
+        theirs = (saved.get(section) or {}).get("class_name")
+        ours = train_cfg[section]["class_name"]
+        if theirs is not None and theirs != ours:
+            raise ConfigError(
+                f"{path} holds a {_short(theirs)} {section}, but the config builds a {_short(ours)}: drop --config "
+                f"and --algo to use the checkpoint's own config, or load a checkpoint trained with {_short(ours)}.")
+
+
+def _short(class_name: str) -> str:
+    return class_name.rpartition(":")[2]
+
+
+def load_into(runner, path: str | Path, **kwargs) -> dict:
+    """``runner.load(path, **kwargs)``; weights that do not fit the runner's models are a one-line
+    :class:`ConfigError` naming the file and the first mismatch, instead of torch's page of size mismatches."""
+    try:
+        return runner.load(str(path), **kwargs)
+    except RuntimeError as err:
+        if "state_dict" not in str(err):
+            raise
+        lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+        detail = next((line for line in lines[1:] if "size mismatch" in line), lines[-1])
+        raise ConfigError(f"{path} does not fit the configured models ({lines[0]} {detail}): load it with the "
+                          "config it was trained with (its run's config.yaml).") from None
+
+
+def remove_stale_temp_files(root: str | Path) -> list[Path]:
+    """Remove the ``.<name>.<pid>.tmp`` files that :func:`atomic_write` left in the run directories under ``root``
+    when a run was killed mid-save: those whose writer is gone (its pid is dead, or the process with that pid
+    started after the file was last written). Returns the removed paths."""
+    removed = []
+    for tmp in Path(root).glob("*/.*.tmp"):
+        match = TEMP_FILE.match(tmp.name)
+        if match is None:
+            continue
+        started = _process_start_time(int(match.group(1)))
+        try:
+            if started is None or tmp.stat().st_mtime < started - 2.0:  # 2 s: the start time's resolution
+                tmp.unlink()
+                removed.append(tmp)
+        except FileNotFoundError:  # its writer finished (or another start removed it) meanwhile
+            pass
+    return removed
+
+
+def _process_start_time(pid: int) -> float | None:
+    """When process ``pid`` started (seconds since the epoch), or None if there is no such process."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime"))
+        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22 of proc(5): starttime in ticks
+    except FileNotFoundError:
+        return None
+    except OSError:  # no /proc (not Linux): alive or not, with no start time to compare
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return None
+        except PermissionError:
+            pass
+        return float("-inf")
 
 
 def saved_run_config(checkpoint: dict) -> dict | None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import sys
 
 CPU_NUM_ENVS = 64
@@ -64,9 +65,14 @@ def play_parser() -> argparse.ArgumentParser:
     return parser
 
 
+STORAGE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES}
+"""``OSError``s of a full disk or an unwritable place: one line says it all (files are written atomically)."""
+
+
 @contextlib.contextmanager
 def exit_on_config_error():
-    """Turn a :class:`~tron1_env.utils.config.ConfigError` into ``error: <message>`` on stderr and exit code 2."""
+    """Turn a :class:`~tron1_env.utils.config.ConfigError` into ``error: <message>`` on stderr and exit code 2,
+    and a full disk or an unwritable file into ``error: <file>: <reason>`` and exit code 1."""
     from tron1_env.utils.config import ConfigError
 
     try:
@@ -74,6 +80,11 @@ def exit_on_config_error():
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
+    except OSError as err:
+        if err.errno not in STORAGE_ERRORS:
+            raise
+        print(f"error: {err.filename or 'writing a file'}: {err.strerror}", file=sys.stderr)
+        sys.exit(1)
 
 
 def resolve_device(requested: str | None) -> str:

@@ -14,7 +14,8 @@ Values are read as YAML. Every key is checked against the typed configs, so a mi
 
 Building a tree (:func:`resolve`): the base is either a saved ``config.yaml`` or the task's YAML plus the algo's YAML
 (whose ``env_overrides`` are applied to the env config); then ``--set`` overrides; then the explicit flags
-(``--num_envs``, ``--seed``, ...), which win.
+(``--num_envs``, ``--seed``, ...), which win. The result is checked for values that cannot work
+(:mod:`barlowwalk.validate`), so ``train.save_interval=0`` fails here, before any env is built.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from tron1_env.utils.config import (
 )
 
 from barlowwalk.train_config import TrainCfg, load_algo, parse_train_cfg
+from barlowwalk.validate import check_run_config
 
 DEFAULT_TASK = "tron1_flat"
 DEFAULT_ALGO = "barlow"
@@ -104,7 +106,15 @@ def deep_update(base: dict, updates: dict) -> dict:
 
 
 def _saved_tree(source: str | Path | dict) -> dict:
-    return dict(source) if isinstance(source, dict) else load_yaml(source)
+    if isinstance(source, dict):
+        return dict(source)
+    if not Path(source).exists():
+        raise ConfigError(f"--config {source}: no such file; give a run's config.yaml (logs/<task>/<run>/config.yaml).")
+    return load_yaml(source)
+
+
+def _describe(source: str | Path | dict) -> str:
+    return "the checkpoint's config" if isinstance(source, dict) else str(source)
 
 
 def task_of(source: str | Path | dict) -> str | None:
@@ -117,13 +127,20 @@ def load_saved(source: str | Path | dict) -> RunConfig:
     from tron1_env.registry import task_spec  # importing tron1_env registers its tasks
 
     data = _saved_tree(source)
-    where = "the checkpoint's config" if isinstance(source, dict) else str(source)
+    where = _describe(source)
     for key in data:
         if key not in TOP_KEYS:
             raise ConfigError(f"{where}: unknown key '{key}'.{suggest(key, TOP_KEYS)}")
     missing = [k for k in ("task", "algo", "env", "train") if k not in data]
     if missing:
         raise ConfigError(f"{where} is not a run config: it lacks {', '.join(missing)}.")
+    if not isinstance(data["train"], dict):
+        raise ConfigError(f"{where}: 'train' must be a mapping, got {data['train']!r}.")
+    classes = [s for s in ("algorithm", "actor", "critic") if s not in data["train"]]
+    if classes:  # without them it would silently train rsl-rl's default PPO + MLP, labelled as data["algo"]
+        raise ConfigError(
+            f"{where} has no train.{', train.'.join(classes)} (algo '{data['algo']}'): copy the section(s) from "
+            f"configs/algos/{data['algo']}.yaml, or start from --algo {data['algo']} and --set.")
     imports = list(data.get("imports") or [])
     import_modules(imports)
     spec = task_spec(data["task"])
@@ -168,7 +185,8 @@ def resolve(
         run = load_saved(config)
         for name, given in (("task", task), ("algo", algo)):
             if given is not None and given != getattr(run, name):
-                raise ConfigError(f"--{name} {given} contradicts {config}, which is a '{getattr(run, name)}' run.")
+                raise ConfigError(f"--{name} {given} contradicts {_describe(config)}, which is a "
+                                  f"'{getattr(run, name)}' run: drop --{name}.")
         if imports:
             import_modules(imports)
             run.imports = sorted(set(run.imports) | set(imports))
@@ -182,4 +200,5 @@ def resolve(
     if overrides["train"]:
         merged = deep_update(to_dict(run.train), dotted_to_nested(overrides["train"]))
         run.train = parse_train_cfg(merged, "train")
+    check_run_config(run.to_dict())
     return run

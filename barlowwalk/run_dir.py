@@ -6,8 +6,8 @@ checkpoints, ``git/`` (the code state rsl-rl records) and, after ``play.py``, ``
 
 from __future__ import annotations
 
+import itertools
 import re
-import time
 from datetime import datetime
 from pathlib import Path
 
@@ -19,17 +19,20 @@ CONFIG_FILE = "config.yaml"
 
 
 def new_run_dir(log_root: str | Path, task: str, run_name: str = "") -> Path:
-    """Create and return a fresh run directory (waits for the next second if the name is taken)."""
+    """Create and return a fresh run directory, ``<time>[_<run_name>]``; runs started in the same second (any number
+    of them, at once) get ``<time>.2[_<run_name>]``, ``<time>.3...``: each ``mkdir`` either creates a new directory
+    or fails because another start took that name, and then the next number is tried."""
     parent = Path(log_root) / task
     parent.mkdir(parents=True, exist_ok=True)
-    for _ in range(3):
-        name = datetime.now().strftime(TIME_FORMAT) + (f"_{run_name}" if run_name else "")
+    stamp = datetime.now().strftime(TIME_FORMAT)
+    suffix = f"_{run_name}" if run_name else ""
+    for n in itertools.count(1):
+        run_dir = parent / (stamp + (f".{n}" if n > 1 else "") + suffix)
         try:
-            (parent / name).mkdir()
-            return parent / name
+            run_dir.mkdir()
+            return run_dir
         except FileExistsError:
-            time.sleep(1.0)
-    raise FileExistsError(f"Could not create a new run directory in {parent}.")
+            continue
 
 
 def checkpoints(run_dir: Path) -> dict[int, Path]:

@@ -50,8 +50,10 @@ class TrainCfg:
     """Suffix of the run directory name (``--run_name``)."""
     init_at_random_ep_len: bool = True
     """Start each env at a random point of its first episode (decorrelates resets; rsl-rl's ``learn`` flag)."""
-    check_for_nan: bool = True
-    """Check every env step for NaNs (syncs the GPU every step: the algo YAMLs turn it off)."""
+    check_for_nan: bool = False
+    """rsl-rl's check of every env step for NaNs (syncs the GPU every step, so off; to debug an env). Without it
+    the env's own guard, which needs no sync, resets and counts envs with a non-finite state or action
+    (``Sim/blowups``, ``Sim/bad_actions``) and zeroes their rewards, so no NaN reaches the learner."""
     torch_compile_mode: str | None = None
     logger: str | dict[str, Any] = "tensorboard"
     """``tensorboard``, or rsl-rl's ``{class_name: WandbLogWriter, ...}`` form."""

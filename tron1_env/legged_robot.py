@@ -133,6 +133,7 @@ class LeggedRobot(VecEnv):
         self.feet_air_time = zeros(n, 2)
         self.last_contacts = zeros(n, 2, dtype=torch.bool)
         self.blowup_buf = zeros(n, dtype=torch.bool)
+        self.bad_action_buf = zeros(n, dtype=torch.bool)
         self.gait_offsets = torch.tensor(cfg.gait.offsets, device=dev)
         self.gravity_dir = torch.tensor(GRAVITY_DIR, device=dev).expand(n, 3)
         cmd = cfg.commands
@@ -188,7 +189,11 @@ class LeggedRobot(VecEnv):
         return self.obs
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        """Apply ``actions`` [N, num_actions] for one policy step; reset done envs in place."""
+        """Apply ``actions`` [N, num_actions] for one policy step; reset done envs in place. An env whose action
+        row holds a NaN or inf gets zero actions and ends like a blow-up (``Sim/bad_actions``), so that no
+        non-finite value reaches the physics, the observations or the learner."""
+        self.bad_action_buf = ~torch.isfinite(actions).all(dim=1)
+        actions = torch.where(self.bad_action_buf.unsqueeze(1), torch.zeros_like(actions), actions)
         self.actions.copy_(actions.clamp(-self.cfg.observations.clip, self.cfg.observations.clip))
         self.sim.ctrl.copy_(self.default_joint_pos + self.cfg.robot.action_scale * self.actions)
         self._pre_physics_step()
@@ -250,14 +255,15 @@ class LeggedRobot(VecEnv):
         self.stance = self.feet_phase < self.cfg.gait.stance_ratio
 
     def _check_termination(self) -> None:
-        """Falls (ground contact of the torso/legs, tilt, base too low, blow-ups) and time-outs."""
+        """Falls (ground contact of the torso/legs, tilt, base too low, blow-ups: non-finite state or action, joint
+        speed past ``termination.max_joint_vel``, physics overflow) and time-outs."""
         term = self.cfg.termination
         torso_contact = (self.sim.sensordata[:, self.termination_sensor_cols] > 0).any(dim=1)
         tilted = -self.projected_gravity[:, 2] < math.cos(term.max_tilt)
         too_low = self.base_height < term.min_base_height
         state = torch.cat([self.sim.qpos, self.sim.qvel], dim=1)
         self.blowup_buf = ~torch.isfinite(state).all(dim=1) | (self.joint_vel.abs() > term.max_joint_vel).any(dim=1)
-        self.blowup_buf |= self.sim.physics_overflow()
+        self.blowup_buf |= self.sim.physics_overflow() | self.bad_action_buf
         self.fall_buf = torso_contact | tilted | too_low | self.blowup_buf
         self.time_out_buf = self.episode_length_buf >= self.max_episode_length
         self.reset_buf = self.fall_buf | self.time_out_buf
@@ -299,6 +305,7 @@ class LeggedRobot(VecEnv):
         log["Episode_Termination/time_out"] = self.time_out_buf.float().mean()
         log["Sim/blowups"] = self.blowup_buf.float().sum()
         log["Sim/overflow_worlds"] = self.sim.physics_overflow().float().sum()
+        log["Sim/bad_actions"] = self.bad_action_buf.float().sum()
         return log
 
     # ------------------------------------------------------------------------------------------------

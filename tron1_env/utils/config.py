@@ -16,6 +16,8 @@ from typing import Any, TypeVar
 
 import yaml
 
+from tron1_env.utils.files import atomic_write
+
 T = TypeVar("T")
 FLOAT_WITH_EXPONENT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
 
@@ -167,13 +169,25 @@ def parse_assignment(text: str) -> tuple[str, Any]:
 
 
 def load_yaml(path: str | Path) -> dict:
-    with open(path) as f:
-        data = yaml.safe_load(f) or {}
+    """The mapping in the YAML file ``path``; a missing file or a syntax error is a :class:`ConfigError` naming the
+    file (and the line)."""
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f) or {}
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file.") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path} is a directory, not a YAML file.") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"{path}, line {mark.line + 1}" if mark is not None else str(path)
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ConfigError(f"{where}: YAML syntax error ({problem}): fix that line.") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path} must hold a mapping at its top level.")
     return data
 
 
 def save_yaml(data: dict, path: str | Path) -> None:
-    with open(path, "w") as f:
-        yaml.safe_dump(data, f, sort_keys=False)
+    """Write ``data`` to ``path`` atomically: a full disk or a kill leaves the previous file, never a cut-off one."""
+    atomic_write(path, lambda f: yaml.safe_dump(data, f, sort_keys=False))
