@@ -1,4 +1,5 @@
-"""Run directories: ``<log_root>/<task>/<YYYY-mm-dd_HH-MM-SS>[_<run_name>]/``, and the runs and checkpoints in them.
+"""Run directories: ``<log_root>/<task>/<YYYY-mm-dd_HH-MM-SS>[.<n>][_<run_name>]/`` (``.<n>`` for the second and later
+runs started in the same second), and the runs and checkpoints in them.
 
 A run directory holds ``config.yaml`` (the resolved run config), TensorBoard event files, ``model_<it>.pt``
 checkpoints, ``git/`` (the code state rsl-rl records) and, after ``play.py``, ``exported/``.

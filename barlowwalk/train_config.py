@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tron1_env.utils.config import ConfigError, from_dict, suggest, to_dict
+import yaml
+from tron1_env.utils.config import ConfigError, from_dict, suggest, to_dict, yaml_error_message
 
 ALGO_DIR = Path(__file__).resolve().parents[1] / "configs" / "algos"
 
@@ -84,6 +85,8 @@ def load_algo(algo: str) -> tuple[TrainCfg, dict[str, Any]]:
         data = load_algo_config(algo_path(algo))
     except ValueError as err:
         raise ConfigError(f"{algo_path(algo)}: {err}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(yaml_error_message(algo_path(algo), err)) from None
     env_overrides = data.pop("env_overrides", None) or {}
     return parse_train_cfg(data, "train"), env_overrides
 

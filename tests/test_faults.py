@@ -155,6 +155,15 @@ def test_values_that_cannot_work_are_named(task, sets, flags, message):
         run_config.resolve(task=task, sets=sets, flags=flags)
 
 
+def test_every_rule_names_a_key_of_the_configs():
+    """A misspelt key in validate.RULES would silently check nothing."""
+    from barlowwalk.validate import RULES, _lookup, _MISSING
+
+    trees = [run_config.resolve(task="tron1_rough", algo=algo).to_dict() for algo in ("barlow", "slr")]
+    for key, _, _ in RULES:
+        assert any(_lookup(tree, key) is not _MISSING for tree in trees), key
+
+
 def test_the_last_valid_values_pass():
     run = run_config.resolve(task="tron1_rough", sets=["env.curriculum.terrain.max_init_level=9",
                                                        "train.save_interval=1", "env.sim.decimation=1"])

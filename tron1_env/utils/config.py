@@ -179,13 +179,18 @@ def load_yaml(path: str | Path) -> dict:
     except IsADirectoryError:
         raise ConfigError(f"{path} is a directory, not a YAML file.") from None
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"{path}, line {mark.line + 1}" if mark is not None else str(path)
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ConfigError(f"{where}: YAML syntax error ({problem}): fix that line.") from None
+        raise ConfigError(yaml_error_message(path, err)) from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path} must hold a mapping at its top level.")
     return data
+
+
+def yaml_error_message(path: str | Path, err: yaml.YAMLError) -> str:
+    """``<path>, line <n>: YAML syntax error (<problem>): fix that line.``"""
+    mark = getattr(err, "problem_mark", None)
+    where = f"{path}, line {mark.line + 1}" if mark is not None else str(path)
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    return f"{where}: YAML syntax error ({problem}): fix that line."
 
 
 def save_yaml(data: dict, path: str | Path) -> None:
