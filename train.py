@@ -67,6 +67,7 @@ def main(argv: list[str] | None = None) -> None:
                 "train.run_name": args.run_name,
             },
         )
+        validate.check_training(run.to_dict())
         validate.check_writable_dir(Path(args.log_root) / run.task, "--log_root")
         if checkpoint is not None:
             checkpoints.check_models_match(checkpoints.read_checkpoint(checkpoint), run.to_dict()["train"], checkpoint)

@@ -112,6 +112,23 @@ def _check_terrain_curriculum(env: dict) -> None:
             f"--set env.curriculum.terrain.max_init_level={min(max(level, 0), num_levels - 1)}.")
 
 
+def check_training(tree: dict) -> None:
+    """For ``train.py`` (playing needs no mini-batches): every mini-batch must hold data. A recurrent model's (an actor or critic with ``rnn_type``) mini-batches
+    split the envs, so fewer envs than mini-batches would leave them all empty: the update would change nothing."""
+    num_envs, steps = _lookup(tree, "env.num_envs"), _lookup(tree, "train.num_steps_per_env")
+    batches = _lookup(tree, "train.algorithm.num_mini_batches")
+    if _MISSING in (num_envs, steps, batches):
+        return
+    recurrent = any("rnn_type" in (_lookup(tree, f"train.{model}") or {}) for model in ("actor", "critic"))
+    samples, what = (num_envs, "envs (a recurrent model's mini-batches split the envs)") if recurrent else (
+        num_envs * steps, "env steps per iteration (env.num_envs x train.num_steps_per_env)")
+    if samples < batches:
+        raise ConfigError(
+            f"'train.algorithm.num_mini_batches' = {batches} is more than the {samples} {what}: every mini-batch "
+            f"would be empty and the update would change nothing; use --num_envs {batches} or more, or "
+            f"--set train.algorithm.num_mini_batches={max(samples, 1)}.")
+
+
 def check_writable_dir(path: str | Path, flag: str) -> None:
     """Refuse a directory that cannot be created or written (a file on the way, read-only, no permission), before
     any work: ``path`` need not exist, its first existing ancestor must be a directory that takes a new entry

@@ -164,6 +164,21 @@ def test_every_rule_names_a_key_of_the_configs():
         assert any(_lookup(tree, key) is not _MISSING for tree in trees), key
 
 
+def test_training_refuses_empty_mini_batches():
+    """Found on the way: with fewer envs than mini-batches a GRU model's update changed nothing (CPU, 2 envs)."""
+    from barlowwalk.validate import check_training
+
+    for algo, num_envs, steps, message in (
+            ("barlow", 2, 24, "'train.algorithm.num_mini_batches' = 4 is more than the 2 envs (a recurrent model's"),
+            ("mlp_history", 1, 2, "= 4 is more than the 2 env steps per iteration")):
+        tree = run_config.resolve(algo=algo, sets=[f"train.num_steps_per_env={steps}"],
+                                  flags={"env.num_envs": num_envs}).to_dict()
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            check_training(tree)
+    check_training(run_config.resolve(algo="mlp_history", flags={"env.num_envs": 1}).to_dict())  # 24 steps: enough
+    check_training(run_config.resolve(algo="barlow", flags={"env.num_envs": 4}).to_dict())
+
+
 def test_the_last_valid_values_pass():
     run = run_config.resolve(task="tron1_rough", sets=["env.curriculum.terrain.max_init_level=9",
                                                        "train.save_interval=1", "env.sim.decimation=1"])
