@@ -33,17 +33,18 @@ def atomic_save(obj, path: str | Path) -> None:
 def read_checkpoint(path: str | Path, map_location: str = "cpu") -> dict:
     """The checkpoint dict at ``path``. A file that is not one (truncated, garbage, an exported policy) is a
     :class:`ConfigError` naming it and the newest checkpoint beside it that does load."""
-    problem = _unreadable(path, map_location)
+    problem = _load_or_reason(path, map_location)
     if isinstance(problem, dict):
         return problem
     hint = ""
     other = newest_readable(Path(path).parent, but=Path(path))
     if other is not None:
-        hint = f" The newest checkpoint there that loads: {other} (--checkpoint {CHECKPOINT.match(other.name).group(1)})."
+        iteration = CHECKPOINT.match(other.name).group(1)
+        hint = f" The newest checkpoint there that loads: {other} (--checkpoint {iteration})."
     raise ConfigError(f"{path} is not a readable checkpoint ({problem}).{hint}")
 
 
-def _unreadable(path: str | Path, map_location: str = "cpu") -> dict | str:
+def _load_or_reason(path: str | Path, map_location: str = "cpu") -> dict | str:
     """The checkpoint dict at ``path``, or why it cannot be one (a one-line reason)."""
     try:
         data = torch.load(path, map_location=map_location, weights_only=False)
@@ -58,7 +59,7 @@ def _unreadable(path: str | Path, map_location: str = "cpu") -> dict | str:
 def newest_readable(directory: Path, but: Path | None = None) -> Path | None:
     """The ``model_N.pt`` of ``directory`` with the largest ``N`` that loads (other than ``but``)."""
     for path in reversed(checkpoints(directory).values()):
-        if (but is None or path.resolve() != but.resolve()) and isinstance(_unreadable(path), dict):
+        if (but is None or path.resolve() != but.resolve()) and isinstance(_load_or_reason(path), dict):
             return path
     return None
 

@@ -113,8 +113,9 @@ def _check_terrain_curriculum(env: dict) -> None:
 
 
 def check_training(tree: dict) -> None:
-    """For ``train.py`` (playing needs no mini-batches): every mini-batch must hold data. A recurrent model's (an actor or critic with ``rnn_type``) mini-batches
-    split the envs, so fewer envs than mini-batches would leave them all empty: the update would change nothing."""
+    """For ``train.py`` (playing needs no mini-batches): every mini-batch must hold data. The mini-batches of a
+    recurrent model (an actor or critic with ``rnn_type``) split the envs, so fewer envs than mini-batches would
+    leave them all empty, and the update would change nothing."""
     num_envs, steps = _lookup(tree, "env.num_envs"), _lookup(tree, "train.num_steps_per_env")
     batches = _lookup(tree, "train.algorithm.num_mini_batches")
     if _MISSING in (num_envs, steps, batches):

@@ -12,7 +12,6 @@ import importlib.util
 import os
 import re
 import resource
-import shutil
 import signal
 import stat
 import subprocess
@@ -23,7 +22,6 @@ from pathlib import Path
 
 import pytest
 import torch
-import yaml
 
 from barlowwalk import run_config
 from barlowwalk.checkpoint import load_into, read_checkpoint, remove_stale_temp_files
