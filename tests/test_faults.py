@@ -24,7 +24,7 @@ import pytest
 import torch
 
 from barlowwalk import run_config
-from barlowwalk.checkpoint import load_into, read_checkpoint, remove_stale_temp_files
+from barlowwalk.checkpoint import atomic_save, load_into, read_checkpoint, remove_stale_temp_files
 from barlowwalk.run_dir import find_run, new_run_dir
 from barlowwalk.runner import BarlowRunner
 from barlowwalk.train_config import train_dict
@@ -303,27 +303,30 @@ def file_size_limit(limit: int):
     return apply
 
 
-def test_a_full_disk_keeps_the_previous_files_whole(tmp_path):
-    """A real failing write (the file-size limit) while overwriting a checkpoint and a config: both keep their
-    previous content and no temporary file is left."""
-    code = f"""
-import torch
-from barlowwalk.checkpoint import atomic_save
-from tron1_env.utils.config import save_yaml
-for write in (lambda: atomic_save({{"w": torch.zeros(100_000)}}, "model_5.pt"),
-              lambda: save_yaml({{"task": "x" * 100_000}}, "config.yaml")):
+@contextlib.contextmanager
+def file_size_limit_here(limit: int):
+    """The same limit in this process, for the duration of the block (then lifted again)."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
     try:
-        write()
-    except OSError as err:
-        print(err)
-"""
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, handler)
+
+
+def test_a_full_disk_keeps_the_previous_files_whole(tmp_path):
+    """A real failing write (past a file-size limit) while overwriting a checkpoint and a config: both keep their
+    previous content, the error names the file, and no temporary file is left."""
     torch.save({"w": torch.ones(10)}, tmp_path / "model_5.pt")
     save_yaml({"task": "tron1_flat"}, tmp_path / "config.yaml")
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300,
-                          env={**os.environ, "PYTHONPATH": str(REPO)}, preexec_fn=file_size_limit(50_000))
-    assert proc.stdout.splitlines() == [f"[Errno 27] File too large: '{name}'" for name in ("model_5.pt",
-                                                                                           "config.yaml")], proc.stderr
+    for name, write in (("model_5.pt", lambda path: atomic_save({"w": torch.zeros(100_000)}, path)),
+                        ("config.yaml", lambda path: save_yaml({"task": "x" * 100_000}, path))):
+        with file_size_limit_here(50_000), pytest.raises(OSError) as err:
+            write(tmp_path / name)
+        assert str(err.value) == f"[Errno 27] File too large: '{tmp_path / name}'"
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
 
 
@@ -332,7 +335,7 @@ def test_training_on_a_full_disk_stops_with_one_message(tmp_path):
     log_root = tmp_path / "logs"
     proc = subprocess.run([sys.executable, str(REPO / "train.py"), "--log_root", str(log_root), *SMALL,
                            "--max_iterations", "1"], cwd=REPO, capture_output=True, text=True, timeout=900,
-                          preexec_fn=file_size_limit(60_000))
+                          preexec_fn=file_size_limit(500_000))  # a checkpoint: 1.4 MB
     assert proc.returncode == 1, proc.stderr[-3000:]
     assert "Traceback" not in proc.stderr
     assert "Training stopped at iteration 0 by OSError: [Errno 27] File too large:" in proc.stderr
