@@ -56,10 +56,14 @@ def _load_or_reason(path: str | Path, map_location: str = "cpu") -> dict | str:
     return data
 
 
-def newest_readable(directory: Path, but: Path | None = None) -> Path | None:
-    """The ``model_N.pt`` of ``directory`` with the largest ``N`` that loads (other than ``but``)."""
+def newest_readable(directory: Path, but: Path | None = None, accept=None) -> Path | None:
+    """The ``model_N.pt`` of ``directory`` with the largest ``N`` that loads (other than ``but``, and whose dict
+    ``accept(checkpoint)`` approves, if given)."""
     for path in reversed(checkpoints(directory).values()):
-        if (but is None or path.resolve() != but.resolve()) and isinstance(_load_or_reason(path), dict):
+        if but is not None and path.resolve() == but.resolve():
+            continue
+        loaded = _load_or_reason(path)
+        if isinstance(loaded, dict) and (accept is None or accept(loaded)):
             return path
     return None
 

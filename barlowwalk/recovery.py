@@ -23,6 +23,11 @@ def all_finite(state) -> bool:
     return True
 
 
+def weights_finite(checkpoint: dict) -> bool:
+    """Whether the model and optimizer states (``*_state_dict``) of a checkpoint dict are finite."""
+    return all_finite({k: v for k, v in checkpoint.items() if k.endswith("state_dict")})
+
+
 def save_after_failure(runner, run_dir: Path, err: Exception) -> bool:
     """After ``err`` stopped ``runner.learn``: save ``model_<it>.pt`` (the weights of the last iteration) unless
     they hold NaN/inf, and print what was kept and the ``--resume`` command. Returns True when ``err`` is an
@@ -30,7 +35,7 @@ def save_after_failure(runner, run_dir: Path, err: Exception) -> bool:
     reason = f"{type(err).__name__}: {(str(err).strip().splitlines() or [''])[0]}"
     print(f"\nTraining stopped at iteration {runner.current_learning_iteration} by {reason}", file=sys.stderr)
     checkpoint = None
-    if not all_finite(runner.alg.save()):
+    if not weights_finite(runner.alg.save()):
         print("The weights hold NaN/inf: not saved.", file=sys.stderr)
     else:
         checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
@@ -40,9 +45,9 @@ def save_after_failure(runner, run_dir: Path, err: Exception) -> bool:
         except OSError as save_err:
             print(f"Could not save {checkpoint} ({save_err.strerror}).", file=sys.stderr)
             checkpoint = None
-    checkpoint = checkpoint or newest_readable(run_dir)
+    checkpoint = checkpoint or newest_readable(run_dir, accept=weights_finite)
     if checkpoint is None:
-        print(f"{run_dir} holds no checkpoint: nothing to resume.", file=sys.stderr)
+        print(f"{run_dir} holds no checkpoint with finite weights: nothing to resume.", file=sys.stderr)
     else:
         iteration = CHECKPOINT.match(checkpoint.name).group(1)
         print(f"Continue with: python train.py --resume --load_run {run_dir} --checkpoint {iteration}",

@@ -339,7 +339,7 @@ def test_training_on_a_full_disk_stops_with_one_message(tmp_path):
     assert proc.returncode == 1, proc.stderr[-3000:]
     assert "Traceback" not in proc.stderr
     assert "Training stopped at iteration 0 by OSError: [Errno 27] File too large:" in proc.stderr
-    assert "holds no checkpoint: nothing to resume." in proc.stderr
+    assert "holds no checkpoint with finite weights: nothing to resume." in proc.stderr
     (run_dir,) = (log_root / "tron1_flat").iterdir()
     assert load_yaml(run_dir / "config.yaml")["env"]["num_envs"] == 4  # whole
     assert not list(run_dir.glob(".*.tmp")) and not list(run_dir.glob("model_*.pt"))
