@@ -31,7 +31,7 @@ def weights_finite(checkpoint: dict) -> bool:
 def save_after_failure(runner, run_dir: Path, err: Exception) -> bool:
     """After ``err`` stopped ``runner.learn``: save ``model_<it>.pt`` (the weights of the last iteration) unless
     they hold NaN/inf, and print what was kept and the ``--resume`` command. Returns True when ``err`` is an
-    ``OSError`` (disk full, a read-only directory, ...), which that one line explains without a traceback."""
+    ``OSError`` (disk full, a read-only directory, ...), which these lines explain without a traceback."""
     reason = f"{type(err).__name__}: {(str(err).strip().splitlines() or [''])[0]}"
     print(f"\nTraining stopped at iteration {runner.current_learning_iteration} by {reason}", file=sys.stderr)
     checkpoint = None
