@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tron1_env.utils.config import ConfigError, from_dict, suggest, to_dict
+import yaml
+from tron1_env.utils.config import ConfigError, from_dict, suggest, to_dict, yaml_error_message
 
 ALGO_DIR = Path(__file__).resolve().parents[1] / "configs" / "algos"
 
@@ -50,8 +51,10 @@ class TrainCfg:
     """Suffix of the run directory name (``--run_name``)."""
     init_at_random_ep_len: bool = True
     """Start each env at a random point of its first episode (decorrelates resets; rsl-rl's ``learn`` flag)."""
-    check_for_nan: bool = True
-    """Check every env step for NaNs (syncs the GPU every step: the algo YAMLs turn it off)."""
+    check_for_nan: bool = False
+    """rsl-rl's check of every env step for NaNs (syncs the GPU every step, so off; to debug an env). Without it
+    the env's own guard, which needs no sync, resets and counts envs with a non-finite state or action
+    (``Sim/blowups``, ``Sim/bad_actions``) and zeroes their rewards, so no NaN reaches the learner."""
     torch_compile_mode: str | None = None
     logger: str | dict[str, Any] = "tensorboard"
     """``tensorboard``, or rsl-rl's ``{class_name: WandbLogWriter, ...}`` form."""
@@ -82,6 +85,8 @@ def load_algo(algo: str) -> tuple[TrainCfg, dict[str, Any]]:
         data = load_algo_config(algo_path(algo))
     except ValueError as err:
         raise ConfigError(f"{algo_path(algo)}: {err}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(yaml_error_message(algo_path(algo), err)) from None
     env_overrides = data.pop("env_overrides", None) or {}
     return parse_train_cfg(data, "train"), env_overrides
 
