@@ -216,7 +216,7 @@ class LeggedRobot(VecEnv):
         """Apply ``actions`` [N, num_actions] for one policy step; reset done envs in place. An env whose action
         row holds a NaN or inf gets zero actions and ends like a blow-up (``Sim/bad_actions``), so that no
         non-finite value reaches the physics, the observations or the learner."""
-        self.bad_action_buf = ~torch.isfinite(actions).all(dim=1)
+        self.bad_action_buf.copy_(~torch.isfinite(actions).all(dim=1))  # in place: the post-physics graph reads it
         actions = torch.where(self.bad_action_buf.unsqueeze(1), torch.zeros_like(actions), actions)
         self.actions.copy_(actions.clamp(-self.cfg.observations.clip, self.cfg.observations.clip))
         self.sim.ctrl.copy_(self.default_joint_pos + self.cfg.robot.action_scale * self.actions)
