@@ -43,7 +43,7 @@ class RunLogger(Logger):
 
     def start_episodes(self, partial: bool) -> None:
         """Learning starts: with ``partial`` (episode lengths were randomized), each env's current episode is not
-        recorded if it ends in a time-out (``extras["time_outs"]``; without that key, however it ends)."""
+        recorded, however it ends."""
         self._make_buffers()
         self._partial = torch.full((self.num_envs,), partial, dtype=torch.bool, device=self.device)
 
@@ -78,10 +78,9 @@ class RunLogger(Logger):
         self.cur_reward_sum += rewards
         self.cur_episode_length += 1
         done = dones > 0
-        record = done
-        if self._partial is not None:  # a first episode that timed out early was cut short; one that fell was not
-            cut = self._partial & extras["time_outs"].bool() if "time_outs" in extras else self._partial
-            record = done & ~cut
+        # First episodes under randomized lengths are not recorded however they end: leaving out only the cut-short
+        # time-outs would fill the window with falls for a while, a dip in every resumed curve.
+        record = done if self._partial is None else done & ~self._partial
         # The k-th episode recorded goes to slot k mod EPISODE_WINDOW; the other envs write the spare slot.
         order = self._ended + torch.cumsum(record, 0) - 1
         slot = torch.where(record, order % EPISODE_WINDOW, EPISODE_WINDOW)

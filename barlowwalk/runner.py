@@ -5,7 +5,7 @@
   run's checkpoints continue the numbering. rsl-rl's ``PPO.load`` restores the optimizer, and with it the
   (adaptive) learning rate in ``alg.learning_rate`` and the optimizer's parameter groups.
 - A resumed run's reward and episode-length curves continue the checkpoint's (its window of the last finished
-  episodes travels in the checkpoint), and first episodes cut short by ``init_at_random_ep_len`` are not counted.
+  episodes travels in the checkpoint), and the first episodes of a run with ``init_at_random_ep_len`` are not counted.
 - The console shows one line per iteration, and episode statistics stay on the device (:class:`~barlowwalk.logger.RunLogger`).
 - The code state rsl-rl stores in ``<run>/git/`` is this repository's.
 - The log directory can be given after construction (:meth:`set_log_dir`), so nothing is written before the env,
@@ -69,7 +69,7 @@ class BarlowRunner(OnPolicyRunner):
         self.logger.log_dir = str(log_dir)
 
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
-        """rsl-rl's ``learn``; the first episodes that ``init_at_random_ep_len`` cut short do not enter the curves."""
+        """rsl-rl's ``learn``; with ``init_at_random_ep_len``, the first episodes do not enter the curves."""
         self.logger.start_episodes(partial=init_at_random_ep_len)
         super().learn(num_learning_iterations, init_at_random_ep_len)
 

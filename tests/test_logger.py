@@ -40,15 +40,15 @@ def test_partial_episodes_are_not_recorded_and_the_window_travels(tmp_path):
     def step(dones, time_outs):
         logger.process_env_step(rewards, torch.tensor(dones), {"time_outs": torch.tensor(time_outs)})
 
-    step([1.0, 1.0, 0, 0], [True, False, False, False])  # env 0 timed out early: not recorded; env 1 fell: recorded
+    step([1.0, 1.0, 0, 0], [True, False, False, False])  # first episodes, cut short (0) or not (1): not recorded
     step([0.0, 0, 0, 0], [False] * 4)
-    step([1.0, 0, 1.0, 0], [True, False, True, False])  # env 0: a whole episode (2 steps); env 2: cut short
+    step([1.0, 1.0, 1.0, 0], [True, False, True, False])  # envs 0, 1: whole episodes (2 steps); env 2: first
     logger.log(0, 0, 1, 0.1, 0.1, {}, 1e-3, torch.ones(2), None)
-    assert sorted(logger.rewbuffer) == [1.0, 2.0] and sorted(logger.lenbuffer) == [1.0, 2.0]
+    assert sorted(logger.rewbuffer) == [2.0, 2.0] and sorted(logger.lenbuffer) == [2.0, 2.0]
 
     resumed = _logger(RunLogger, 8, tmp_path / "b")  # a resumed run, with another number of envs
     resumed.load_episode_window(logger.episode_window())
     resumed.start_episodes(partial=False)
     resumed.process_env_step(2 * torch.ones(8), torch.tensor([1.0] + [0.0] * 7), {})
     resumed.log(1, 1, 2, 0.1, 0.1, {}, 1e-3, torch.ones(2), None)
-    assert sorted(resumed.rewbuffer) == [1.0, 2.0, 2.0]
+    assert sorted(resumed.rewbuffer) == [2.0, 2.0, 2.0]
