@@ -20,7 +20,9 @@ import torch
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-TRAIN_ARGS = ["--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "2", "--set", "train.save_interval=1"]
+# 0.4 s episodes: the second episode of every env (the first, cut short at random, is not logged) ends in 2 iterations.
+TRAIN_ARGS = ["--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "2", "--set", "train.save_interval=1",
+              "--set", "env.episode_length_s=0.4"]
 
 
 def run_cli(script: str, *args: str, expect_ok: bool = True) -> subprocess.CompletedProcess:
