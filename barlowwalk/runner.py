@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import torch
@@ -38,6 +39,22 @@ class BarlowRunner(OnPolicyRunner):
         self.run_config = run_config
         self.logger.__class__ = RunLogger
         self.logger.git_status_repos = [str(REPO_ROOT)]
+        self.alg.update = self._finite_update(self.alg.update)
+
+    def _finite_update(self, update):
+        """``alg.update`` that raises once its losses (host floats already) are NaN or inf: rsl-rl's sampler
+        would fail on a NaN std later with an unclear message, ours would not fail at all."""
+
+        def checked() -> dict[str, float]:
+            losses = update()
+            bad = sorted(name for name, value in losses.items() if not math.isfinite(value))
+            if bad:
+                raise FloatingPointError(
+                    f"Non-finite losses in iteration {self.current_learning_iteration} ({', '.join(bad)}): NaN or inf "
+                    "reached the learner (train.check_for_nan=true finds the env step that produced it).")
+            return losses
+
+        return checked
 
     @classmethod
     def build(cls, run, device: str) -> "BarlowRunner":
