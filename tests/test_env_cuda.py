@@ -74,5 +74,7 @@ def test_captured_torch_step_matches_eager(task):
             assert torch.equal(done_g, done_e) and torch.equal(extras_g["time_outs"], extras_e["time_outs"])
             for key in obs_e.keys():
                 torch.testing.assert_close(obs_g[key], obs_e[key], atol=1e-4, rtol=1e-4)
+            for key, value in extras_e["episode"].items():
+                torch.testing.assert_close(extras_g["episode"][key], value, atol=1e-4, rtol=1e-4, msg=key)
     assert envs[0]._post_physics_graph.captured and not envs[1]._post_physics_graph.captured
     assert int(envs[0].episode_length_buf.min()) < 30, "no env was reset: the reset path was not exercised"

@@ -246,7 +246,8 @@ class LeggedRobot(VecEnv):
         """Everything of a step between the physics and the resets, as pure torch without host synchronisation:
         state, terminations, rewards [N] (returned) and the last-step buffers. On CUDA it is replayed as one CUDA
         graph (``sim.capture_torch``), so a task that overrides the methods it calls must keep their contract
-        (:class:`~tron1_env.utils.cuda_graph.GraphedCall`): state they read is updated in place."""
+        (:class:`~tron1_env.utils.cuda_graph.GraphedCall`): state they read is updated in place, and code after the
+        step reads only what this function alone assigns (``_refresh_base_state`` runs again for the observations)."""
         self.episode_length_buf += 1
         self._update_state()
         self._check_termination()
@@ -308,6 +309,11 @@ class LeggedRobot(VecEnv):
         self.fall_buf = torso_contact | tilted | too_low | self.blowup_buf
         self.time_out_buf = self.episode_length_buf >= self.max_episode_length
         self.reset_buf = self.fall_buf | self.time_out_buf
+        # Tracking errors (logged; 0 where blown up), here: the observations overwrite the base velocities later.
+        lin_vel_error = (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
+        ang_vel_error = (self.commands[:, 2] - self.base_ang_vel[:, 2]).abs()
+        self.lin_vel_error = torch.where(self.blowup_buf, torch.zeros_like(lin_vel_error), lin_vel_error)
+        self.ang_vel_error = torch.where(self.blowup_buf, torch.zeros_like(ang_vel_error), ang_vel_error)
 
     def _compute_rewards(self) -> torch.Tensor:
         """Sum of ``weight * dt * term`` [N]; blown-up envs get 0 (their state is meaningless), also in the
@@ -338,10 +344,8 @@ class LeggedRobot(VecEnv):
             last = self.last_episode_sums[name]
             last.copy_(torch.where(dones, episode_sum / self.cfg.episode_length_s, last))
             log[f"Episode_Reward/{name}"] = last.clone()
-        lin_vel_error = (self.commands[:, :2] - self.base_lin_vel[:, :2]).norm(dim=1)
-        ang_vel_error = (self.commands[:, 2] - self.base_ang_vel[:, 2]).abs()
-        log["Metrics/lin_vel_error"] = torch.where(self.blowup_buf, torch.zeros_like(lin_vel_error), lin_vel_error)
-        log["Metrics/ang_vel_error"] = torch.where(self.blowup_buf, torch.zeros_like(ang_vel_error), ang_vel_error)
+        log["Metrics/lin_vel_error"] = self.lin_vel_error.clone()
+        log["Metrics/ang_vel_error"] = self.ang_vel_error.clone()
         log["Episode_Termination/fall"] = (self.fall_buf & ~self.time_out_buf).float().mean()
         log["Episode_Termination/time_out"] = self.time_out_buf.float().mean()
         log["Sim/blowups"] = self.blowup_buf.float().sum()
