@@ -297,3 +297,52 @@ def test_termination_sensors_fire_on_a_fall():
     assert data.sensor("hip_R_Link_contact").data[0] == 0
     touching = {model.geom(g).name for c in data.contact[: data.ncon] for g in c.geom}
     assert "base" in touching and "floor" in touching
+
+
+VISUAL_GEOMS = {f"{part}_{side}_vis" for part in ("abad", "hip", "knee", "ankle") for side in "LR"} | {
+    "base_vis", "base_top_vis", "base_front_vis", "base_plate_vis"}
+
+
+def test_visual_geometry_is_visual_only(model):
+    """LimX's leg meshes and the modelled base: drawn (group 2), never in a contact, and the link masses are the
+    URDF's (checked above) because every body's inertia is explicit."""
+    visual = {model.geom(g).name for g in range(model.ngeom) if model.geom_group[g] == 2}
+    assert visual == VISUAL_GEOMS
+    for name in visual:
+        assert model.geom(name).contype == 0 and model.geom(name).conaffinity == 0
+    meshes = [model.geom(f"{part}_{side}_vis") for part in ("abad", "hip", "knee", "ankle") for side in "LR"]
+    assert all(g.type == mujoco.mjtGeom.mjGEOM_MESH for g in meshes)
+    assert model.nmesh == 8 and model.nmeshface < 8 * 2000  # decimated (LimX's originals: 16k-44k faces each)
+    assert all(model.geom_group[g] == 3 for g in range(model.ngeom) if model.geom(g).name in GROUND_COLLIDERS)
+
+
+def test_visual_geometry_changes_no_physics():
+    """1 s of the robot dropped onto a floor under a random PD target walk: ``qpos`` is bit-identical with the
+    visual geometry and with it stripped (as the env's simulation model is)."""
+    from tron1_env.visual import strip_visual
+
+    def floor_spec(strip: bool) -> mujoco.MjSpec:
+        spec = mujoco.MjSpec.from_file(str(MODEL_PATH))
+        if strip:
+            strip_visual(spec)
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], contype=0,
+                                conaffinity=1)
+        return spec
+
+    targets = np.random.default_rng(0).normal(0.0, 0.3, (200, 8))
+    trajectories = []
+    for strip in (False, True):
+        m = floor_spec(strip).compile()
+        assert (m.nmesh == 0) == strip
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+        d.qpos[2] += 0.05
+        qpos, contacts = [], 0
+        for step in range(200):  # 1 s
+            d.ctrl[:] = m.key_ctrl[0] + targets[step]
+            mujoco.mj_step(m, d)
+            qpos.append(d.qpos.copy())
+            contacts += d.ncon
+        assert contacts > 0  # it stood on (and fell onto) the floor
+        trajectories.append(np.array(qpos))
+    np.testing.assert_array_equal(trajectories[0], trajectories[1])

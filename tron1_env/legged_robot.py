@@ -21,6 +21,7 @@ from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain
 from tron1_env.utils.config import ConfigError, suggest
 from tron1_env.utils.math import quat_from_yaw, quat_rotate, quat_rotate_inverse, quat_yaw
+from tron1_env.visual import strip_visual
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 GRAVITY_DIR = (0.0, 0.0, -1.0)
@@ -63,17 +64,25 @@ class LeggedRobot(VecEnv):
     # ------------------------------------------------------------------------------------------------
     # Construction
     # ------------------------------------------------------------------------------------------------
-    def _build_model(self) -> mujoco.MjModel:
-        """The robot's MJCF plus the ground (a plane, or the terrain's heightfield)."""
+    def build_spec(self, visual: bool = False) -> mujoco.MjSpec:
+        """The robot's MJCF plus the ground (a plane, or the terrain's heightfield); without ``visual``, less its
+        visual-only geoms (:func:`~tron1_env.visual.strip_visual`). Renderers compile it with ``visual=True``: the
+        same bodies and joints as :attr:`sim`'s model, so a ``qpos`` of the env fits it."""
         path = Path(self.cfg.robot.mjcf)
         spec = mujoco.MjSpec.from_file(str(path if path.is_absolute() else REPO_ROOT / path))
+        if not visual:
+            strip_visual(spec)
         if self.terrain is None:
             spec.worldbody.add_geom(
                 name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], contype=0, conaffinity=1
             )
         else:
             self.terrain.add_to_spec(spec)
-        return spec.compile()
+        return spec
+
+    def _build_model(self) -> mujoco.MjModel:
+        """The simulation's model: :meth:`build_spec` compiled, without visual geometry."""
+        return self.build_spec().compile()
 
     def _per_world_fields(self) -> tuple[str, ...]:
         """Model fields that get one copy per world: the PD gains (kp, kd), so they can vary per env."""
