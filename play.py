@@ -3,7 +3,8 @@
 Runs the deterministic policy on ``--num_envs`` envs (default 64) under one velocity command (``--command``,
 default 0.5 m/s forward), prints the metrics of :func:`barlowwalk.evaluate.evaluate`, and exports the policy
 (ONNX + TorchScript + JSON metadata) to ``exported/`` beside the checkpoint. ``--policy FILE.pt`` plays a checkpoint
-file outside any run directory; ``--video out.mp4`` films env 0 offscreen. ``python play.py --help`` lists the flags.
+file outside any run directory; ``--video out.mp4`` films env 0 offscreen, ``--viewer`` shows it in MuJoCo's viewer.
+``python play.py --help`` lists the flags.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def play_config(args, checkpoint: dict, run_dir: Path | None):
     other_task = args.task is not None and saved is not None and run_config.task_of(saved) != args.task
     num_envs = args.num_envs
     if num_envs is None and not cli.sets_key(args.set, "env.num_envs"):
-        num_envs = cli.PLAY_NUM_ENVS
+        num_envs = 1 if args.viewer else cli.PLAY_NUM_ENVS  # the viewer shows one robot, in real time
     run = run_config.resolve(
         task=None if other_task else args.task,
         algo=args.algo,
@@ -64,11 +65,14 @@ def play_config(args, checkpoint: dict, run_dir: Path | None):
 
 def main(argv: list[str] | None = None) -> None:
     args = play_parser().parse_args(argv)
-    if args.video:
+    if args.video and not args.viewer:  # the viewer's window renders through GLFW, which the video then shares
         from barlowwalk.video import configure_gl
 
         configure_gl()  # before anything imports mujoco
     with exit_on_config_error():
+        from barlowwalk.quiet import silence_known_warnings
+
+        silence_known_warnings()
         from barlowwalk import cli, run_config
         from barlowwalk.checkpoint import read_checkpoint
         from barlowwalk.evaluate import evaluate, format_metrics
@@ -94,16 +98,24 @@ def main(argv: list[str] | None = None) -> None:
             from barlowwalk.video import VideoRecorder
 
             recorder = VideoRecorder(args.video, env)
+        viewer = None
+        if args.viewer:
+            from barlowwalk.viewer import LiveViewer
+
+            viewer = LiveViewer(env)
 
     num_steps = args.num_steps or int(env.max_episode_length)
     iteration = checkpoint.get("iter")
     print(f"Playing {checkpoint_path} (iteration {iteration}, {run.algo}) on {run.task}, {device}: "
           f"command {args.command}", flush=True)
     try:
-        metrics = evaluate(env, policy, num_steps, args.command, on_step=recorder)
+        from barlowwalk.viewer import each_step
+
+        metrics = evaluate(env, policy, num_steps, args.command, on_step=each_step(recorder, viewer))
     finally:
-        if recorder is not None:
-            recorder.close()
+        for watcher in (recorder, viewer):
+            if watcher is not None:
+                watcher.close()
     print(format_metrics(metrics))
     if recorder is not None:
         print(f"Video: {args.video} ({recorder.frames} frames)")

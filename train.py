@@ -47,12 +47,8 @@ def main(argv: list[str] | None = None) -> None:
         run_config.import_modules(args.imports)
         config, checkpoint = resume_source(args)
 
-        # On the CPU a task YAML's GPU-sized num_envs gives way to a small default; a saved config keeps its own.
-        num_envs = args.num_envs
-        small_cpu_default = (device == "cpu" and num_envs is None and config is None
-                             and not cli.sets_key(args.set, "env.num_envs"))
-        if small_cpu_default:
-            num_envs = cli.CPU_NUM_ENVS
+        # On the CPU a task YAML's GPU-sized run gives way to a short one; a saved config keeps its own.
+        cpu_defaults = cli.cpu_defaults(args, device, config)
         run = run_config.resolve(
             task=args.task,
             algo=args.algo,
@@ -60,17 +56,18 @@ def main(argv: list[str] | None = None) -> None:
             sets=args.set,
             imports=args.imports,
             flags={
-                "env.num_envs": num_envs,
+                "env.num_envs": args.num_envs,
                 "env.seed": args.seed,
                 "train.seed": args.seed,
                 "train.max_iterations": args.max_iterations,
                 "train.run_name": args.run_name,
+                **cpu_defaults,
             },
         )
         if run.train.max_iterations < 1:
             raise ConfigError("train.max_iterations (--max_iterations) must be at least 1.")
-        if small_cpu_default:
-            print(f"Running on the CPU with {num_envs} envs (no GPU in use; --num_envs N for more).")
+        if cpu_defaults:
+            print(cli.cpu_defaults_message(cpu_defaults))
 
         cli.seed_everything(run.train.seed)
         runner = BarlowRunner.build(run, device)
@@ -84,12 +81,15 @@ def main(argv: list[str] | None = None) -> None:
         runner.set_log_dir(run_dir)
         print(f"Training {run.task} with {run.algo} on {device}: {run.env.num_envs} envs, "
               f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
+    end = runner.current_learning_iteration + run.train.max_iterations
     try:
         runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
     except KeyboardInterrupt:  # nothing is lost: keep the last completed iteration
         checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
         runner.save(str(checkpoint))
-        print(f"\nInterrupted: saved {checkpoint}. Continue with --resume --load_run {run_dir.name}")
+        left = end - runner.current_learning_iteration - 1
+        print(f"\nInterrupted: saved {checkpoint}. To continue ({left} iterations left):\n"
+              f"  {cli.resume_command(__file__, args, run.task, run_dir, left)}")
         return 130
     print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
 

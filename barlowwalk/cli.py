@@ -12,6 +12,13 @@ import sys
 
 CPU_NUM_ENVS = 64
 """Envs on the CPU when ``--num_envs`` is not given (the task YAMLs are sized for a GPU)."""
+CPU_MAX_ITERATIONS = 200
+"""Iterations on the CPU when ``--max_iterations`` is not given (the algo YAMLs ask for a GPU run's 10,000)."""
+CPU_RUN_SUMMARY = (
+    "about 6 minutes on 2 cores, after 1-2 minutes of kernel compilation on a first run: the reward and the "
+    "episode length rise (it learns to stay up longer), walking takes a GPU run"
+)
+"""What the CPU defaults give, measured on the 2-core development machine (README, docs/results.md)."""
 PLAY_NUM_ENVS = 64
 """Envs of ``play.py`` when ``--num_envs`` is not given."""
 
@@ -39,7 +46,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def train_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="train.py", description="Train a TRON1 locomotion policy with rsl-rl (BarlowWalk by default).")
+        prog="train.py", description="Train a TRON1 locomotion policy with rsl-rl (BarlowWalk by default).",
+        allow_abbrev=False)  # --num_env or --resum would otherwise start a real run
     _common(parser)
     parser.add_argument("--max_iterations", type=int, help="learning iterations to run (train.max_iterations)")
     parser.add_argument("--run_name", help="suffix of the run directory (train.run_name)")
@@ -51,7 +59,8 @@ def train_parser() -> argparse.ArgumentParser:
 
 def play_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="play.py", description="Evaluate a trained policy, print its metrics, export it, optionally film it.")
+        prog="play.py", description="Evaluate a trained policy, print its metrics, export it, optionally film it.",
+        allow_abbrev=False)
     _common(parser)
     parser.add_argument("--policy", metavar="FILE.pt",
                         help="play this checkpoint file instead of a run's (e.g. resources/policies/<file>.pt)")
@@ -59,6 +68,8 @@ def play_parser() -> argparse.ArgumentParser:
                         help="velocity command of every env: m/s forward, m/s left, rad/s (default: 0.5 0 0)")
     parser.add_argument("--num_steps", type=int, help="policy steps to run (default: one full episode)")
     parser.add_argument("--video", metavar="OUT.mp4", help="film env 0 with a tracking camera (offscreen)")
+    parser.add_argument("--viewer", action="store_true",
+                        help="watch env 0 in MuJoCo's interactive viewer, in real time (needs a display)")
     parser.add_argument("--export_dir", help="where to export the policy (default: exported/ beside the checkpoint)")
     parser.add_argument("--no_export", action="store_true", help="do not export the policy")
     return parser
@@ -91,6 +102,52 @@ def resolve_device(requested: str | None) -> str:
 def sets_key(assignments: list[str], key: str) -> bool:
     """Whether one of the ``--set`` assignments sets ``key``."""
     return any(a.split("=", 1)[0].strip() == key for a in assignments)
+
+
+def cpu_defaults(args, device: str, config) -> dict[str, int]:
+    """The small run that replaces a task's GPU-sized defaults on the CPU: ``env.num_envs`` and
+    ``train.max_iterations`` where neither the flag nor a ``--set`` gives them; nothing on a GPU or for a saved
+    config (``--config``, ``--resume``), which keeps its own."""
+    if device != "cpu" or config is not None:
+        return {}
+    defaults = {}
+    if args.num_envs is None and not sets_key(args.set, "env.num_envs"):
+        defaults["env.num_envs"] = CPU_NUM_ENVS
+    if args.max_iterations is None and not sets_key(args.set, "train.max_iterations"):
+        defaults["train.max_iterations"] = CPU_MAX_ITERATIONS
+    return defaults
+
+
+def cpu_defaults_message(defaults: dict[str, int]) -> str:
+    """One line that says what :func:`cpu_defaults` chose and, for the full default run, what it will show."""
+    envs, iterations = defaults.get("env.num_envs"), defaults.get("train.max_iterations")
+    if envs and iterations:
+        return (f"No GPU in use: a short CPU run of {envs} envs x {iterations} iterations, {CPU_RUN_SUMMARY} "
+                "(--num_envs N, --max_iterations N for others).")
+    if envs:
+        return f"Running on the CPU with {envs} envs (no GPU in use; --num_envs N for more)."
+    return f"Running {iterations} iterations on the CPU (no GPU in use; --max_iterations N for others)."
+
+
+def resume_command(script: str, args, task: str, run_dir, iterations_left: int) -> str:
+    """A ``train.py`` command line to paste that resumes ``run_dir`` for ``iterations_left`` iterations: the flags
+    that find the run (``--task`` unless the default, ``--log_root`` unless ``logs``) and ``--device`` if given;
+    the rest is in the run's ``config.yaml``."""
+    import os
+    import shlex
+
+    from barlowwalk.run_config import DEFAULT_TASK
+
+    script = os.path.relpath(script) if not os.path.relpath(script).startswith("..") else os.path.abspath(script)
+    words = ["python", script, "--resume"]
+    if task != DEFAULT_TASK:
+        words += ["--task", task]
+    if args.log_root != "logs":
+        words += ["--log_root", args.log_root]
+    words += ["--load_run", run_dir.name, "--max_iterations", str(max(iterations_left, 1))]
+    if args.device is not None:
+        words += ["--device", args.device]
+    return shlex.join(words)
 
 
 def configure_cpu_threads(device: str) -> None:

@@ -59,8 +59,10 @@ def evaluate(
         on_step: Called with ``env`` after every step (e.g. a video recorder).
 
     Returns:
-        ``episode_length``: mean length of each env's first episode as a fraction of the longest possible,
-        ``min(num_steps, env.max_episode_length)`` (1.0: no env fell);
+        ``episode_length``: mean length of each env's first episode as a fraction of the episode's maximum,
+        ``env.max_episode_length`` (1.0: every env lived a whole episode; with ``num_steps`` below the maximum the
+        episodes are cut at ``num_steps``, so at most ``num_steps / env.max_episode_length``);
+        ``episode_length_steps``: the same in steps; ``max_episode_length``: the maximum, in steps;
         ``lin_vel_error`` (m/s), ``yaw_rate_error`` (rad/s): mean |command - base velocity| (planar) and
         |command - yaw rate| over the first ``window`` steps of every episode;
         ``lin_vel_error_all``, ``yaw_rate_error_all``: the same over all steps;
@@ -113,7 +115,9 @@ def evaluate(
     s = {k: float(v) for k, v in sums.items()}  # one host sync per metric, at the end
     steps = max(num_steps, 1) * n
     return {
-        "episode_length": float(first_length.mean()) / max(1, min(num_steps, int(env.max_episode_length))),
+        "episode_length": float(first_length.mean()) / int(env.max_episode_length),
+        "episode_length_steps": float(first_length.mean()),
+        "max_episode_length": int(env.max_episode_length),
         "lin_vel_error": s["lin_w"] / max(s["count_w"], 1.0),
         "yaw_rate_error": s["yaw_w"] / max(s["count_w"], 1.0),
         "lin_vel_error_all": s["lin"] / steps,
@@ -131,9 +135,11 @@ def evaluate(
 def format_metrics(metrics: dict[str, float]) -> str:
     """A short human-readable report of :func:`evaluate`'s metrics."""
     m = metrics
+    cut = f"; runs of {m['num_steps']} steps end it earlier" if m["num_steps"] < m["max_episode_length"] else ""
     return "\n".join([
         f"Evaluation: {m['num_envs']} envs x {m['num_steps']} steps",
-        f"  episode length     {m['episode_length']:.3f} of the max",
+        f"  episode length     {m['episode_length']:.3f} of the max ({m['episode_length_steps']:.0f} of "
+        f"{m['max_episode_length']} steps{cut})",
         f"  lin vel error      {m['lin_vel_error']:.3f} m/s (first {m['window']} steps), "
         f"{m['lin_vel_error_all']:.3f} m/s (all steps)",
         f"  yaw rate error     {m['yaw_rate_error']:.3f} rad/s (first {m['window']} steps), "

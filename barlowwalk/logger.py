@@ -8,9 +8,13 @@ scalars, ``Episode_Reward/<term>``, ``Metrics/...``, ``Loss/<key>`` for every ke
 returns, e.g. the Barlow statistics). So that a resumed run's curves continue those of the run it resumes, the window
 travels in checkpoints (:meth:`episode_window`), and when learning starts with randomized episode lengths (rsl-rl's
 ``init_at_random_ep_len``) the first episodes that end in a time-out are not recorded: the randomization cut them short.
-The multi-line console report is replaced by::
+The multi-line console report is replaced by one line per iteration, numbered like the checkpoints (the line
+``[  12/1499]`` is the iteration that ``model_12.pt`` would hold; the last of a 1,500-iteration run is 1499)::
 
-    [   12/1500] reward   13.52 | ep len  412.3 | 71,234 steps/s | ETA 1:02:11
+    [  12/1499] reward    13.52 | ep len  412.3 |    71,234 steps/s | ETA 1:02:11
+
+The ETA leaves out the first iteration of each ``learn`` call, which compiles the simulator's kernels (about
+100 s on a cold CPU cache; CUDA graph capture on a GPU): ``-`` until a second iteration has run.
 """
 
 from __future__ import annotations
@@ -99,17 +103,25 @@ class RunLogger(Logger):
             super().log(it, start_it, total_it, collect_time, learn_time, *args, **kwargs)
         if self.writer is None:
             return
+        if it == start_it:
+            self._first_iteration_time = self.tot_time
         print(self.format_line(it, start_it, total_it, collect_time + learn_time), flush=True)
+
+    _first_iteration_time = 0.0  # seconds of the first iteration of this learn() (kernel compilation)
 
     def format_line(self, it: int, start_it: int, total_it: int, iteration_time: float) -> str:
         steps = self.cfg["num_steps_per_env"] * self.num_envs * self.gpu_world_size
-        done = it + 1 - start_it
-        eta = datetime.timedelta(seconds=round(self.tot_time / done * (total_it - it - 1)))
+        timed = it - start_it  # iterations after the first
+        if timed > 0:
+            per_iteration = (self.tot_time - self._first_iteration_time) / timed
+            eta = str(datetime.timedelta(seconds=round(per_iteration * (total_it - it - 1))))
+        else:
+            eta = "-" if total_it - it - 1 > 0 else "0:00:00"
         # No episode has ended yet in the first iterations: "-".
         reward = f"{statistics.mean(self.rewbuffer):8.2f}" if self.rewbuffer else f"{'-':>8}"
         length = f"{statistics.mean(self.lenbuffer):6.1f}" if self.lenbuffer else f"{'-':>6}"
-        width = len(str(total_it))
+        width = len(str(total_it - 1))
         return (
-            f"[{it + 1:>{width}}/{total_it}] reward {reward} | ep len {length} | "
+            f"[{it:>{width}}/{total_it - 1}] reward {reward} | ep len {length} | "
             f"{steps / iteration_time:9,.0f} steps/s | ETA {eta}"
         )

@@ -1,15 +1,16 @@
-"""Offscreen MP4 video of one robot (env 0) with a camera that follows its base.
+"""Offscreen MP4 video of one robot (env 0) in :mod:`barlowwalk.scene`'s scene, from a camera that follows it.
 
 Headless rendering needs an OpenGL backend chosen before MuJoCo is imported (:func:`configure_gl`): ``egl`` on a
 machine with an NVIDIA GPU (the driver's libEGL), ``osmesa`` otherwise, which needs the system library
-``libOSMesa`` (Debian/Ubuntu: ``apt-get install libosmesa6``). An explicit ``MUJOCO_GL`` is respected.
+``libOSMesa`` (Debian/Ubuntu: ``apt-get install libosmesa6``). Without a GPU, ``MUJOCO_GL=egl`` also works where
+Mesa's EGL is installed (``apt-get install libegl1 libegl-mesa0``; software rendering, as fast as OSMesa or faster).
+An explicit ``MUJOCO_GL`` is respected.
 This module imports MuJoCo (and ``tron1_env``) only inside its functions, so that :func:`configure_gl` can run first.
 Encoding needs ``imageio-ffmpeg`` (``pip install -e '.[video]'``), which ships its own ffmpeg binary.
 """
 
 from __future__ import annotations
 
-import copy
 import os
 import shutil
 import sys
@@ -17,8 +18,10 @@ from pathlib import Path
 
 INSTALL_ENCODER = "Writing mp4 needs imageio-ffmpeg (it bundles ffmpeg): pip install -e '.[video]'."
 INSTALL_GL = {
-    "osmesa": "MUJOCO_GL=osmesa needs the OSMesa library: apt-get install libosmesa6 (Debian/Ubuntu).",
-    "egl": "MUJOCO_GL=egl needs the GPU driver's libEGL (or apt-get install libegl1); try MUJOCO_GL=osmesa.",
+    "osmesa": "MUJOCO_GL=osmesa needs the OSMesa library: apt-get install libosmesa6 (Debian/Ubuntu); or use EGL: "
+              "apt-get install libegl1 libegl-mesa0 and set MUJOCO_GL=egl.",
+    "egl": "MUJOCO_GL=egl needs libEGL: the NVIDIA driver's, or Mesa's (apt-get install libegl1 libegl-mesa0 on "
+           "Debian/Ubuntu); or use OSMesa: apt-get install libosmesa6 and set MUJOCO_GL=osmesa.",
 }
 
 
@@ -47,31 +50,29 @@ def check_encoder() -> None:
 class VideoRecorder:
     """``recorder(env)`` after each env step renders env 0 into ``path``; call :meth:`close` at the end.
 
-    Env 0's ``qpos`` is copied from ``env.sim.qpos`` into a plain ``mujoco.MjData`` of ``env.sim.mjm`` (the
-    compiled model, ground included), forwarded, and rendered by ``mujoco.Renderer`` from a tracking camera.
+    Env 0's ``qpos`` is copied from ``env.sim.qpos`` into a plain ``mujoco.MjData`` of
+    :func:`barlowwalk.scene.render_model` (the env's ground and robot with its visual meshes), forwarded, and rendered
+    by ``mujoco.Renderer`` from :func:`barlowwalk.scene.tracking_camera`.
     """
 
-    def __init__(self, path: str | Path, env, width: int = 640, height: int = 480, distance: float = 2.5):
+    def __init__(self, path: str | Path, env, width: int = 640, height: int = 480):
         check_encoder()
         import imageio_ffmpeg
         import mujoco
         from tron1_env.utils.config import ConfigError
 
+        from barlowwalk import scene
+
         self.path = Path(path)
-        self.mujoco = mujoco
-        self.model = copy.copy(env.sim.mjm)  # a copy whose lighting may change without touching the env's
-        self.model.vis.headlight.ambient[:] = 0.4
-        self.model.vis.headlight.diffuse[:] = 0.7
+        self.scene = scene
+        self.model = scene.render_model(env)
         self.data = mujoco.MjData(self.model)
         try:
             self.renderer = mujoco.Renderer(self.model, height, width)
         except Exception as err:  # the GL backend failed to load or to create a context
             backend = os.environ.get("MUJOCO_GL", "")
             raise ConfigError(f"Offscreen rendering failed ({err}). {INSTALL_GL.get(backend, '')}") from None
-        self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.camera.trackbodyid = int(self.model.jnt_bodyid[0])  # the body of the free joint: the base
-        self.camera.distance, self.camera.elevation, self.camera.azimuth = distance, -15.0, 135.0
+        self.camera = scene.tracking_camera(self.model)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fps = round(1.0 / env.dt)
         self.writer = imageio_ffmpeg.write_frames(str(self.path), (width, height), fps=fps, macro_block_size=16)
@@ -79,13 +80,47 @@ class VideoRecorder:
         self.frames = 0
 
     def __call__(self, env) -> None:
-        self.data.qpos[:] = env.sim.qpos[0].detach().cpu().numpy()
-        self.mujoco.mj_forward(self.model, self.data)
-        self.renderer.update_scene(self.data, camera=self.camera)
-        self.writer.send(self.renderer.render())
+        self.writer.send(self.render(env))
         self.frames += 1
+
+    def render(self, env):
+        """Env 0 now, as an ``[height, width, 3]`` uint8 image."""
+        self.scene.show_env(env, self.model, self.data)
+        self.renderer.update_scene(self.data, camera=self.camera)
+        return self.renderer.render()
 
     def close(self) -> None:
         """Finish the file and free the GL context."""
         self.writer.close()
         self.renderer.close()
+
+
+def frame_strip(video: str | Path, out: str | Path, count: int = 5, width: int = 320) -> Path:
+    """Save ``count`` evenly spaced frames of ``video`` side by side as one PNG, each scaled to ``width`` pixels."""
+    import imageio.v3 as iio
+    import imageio_ffmpeg
+    import numpy as np
+
+    reader = imageio_ffmpeg.read_frames(str(video))
+    w, h = next(reader)["size"]
+    frames = np.stack([np.frombuffer(raw, np.uint8).reshape(h, w, 3) for raw in reader])
+    picks = frames[np.linspace(0, len(frames) - 1, count).round().astype(int)]
+    step = max(1, picks.shape[2] // width)
+    strip = np.concatenate([f[::step, ::step] for f in picks], axis=1)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(str(out), strip)
+    return out
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description="A PNG strip of evenly spaced frames of a play.py --video file.",
+                                     allow_abbrev=False)
+    parser.add_argument("video")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--frames", type=int, default=5)
+    parser.add_argument("--width", type=int, default=320, help="approximate width of each frame (pixels)")
+    cli_args = parser.parse_args()
+    print(frame_strip(cli_args.video, cli_args.out, cli_args.frames, cli_args.width))

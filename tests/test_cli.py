@@ -63,7 +63,7 @@ def test_train_writes_run_directory(trained):
     assert set(saved) == {"task", "algo", "imports", "env", "train"}
     assert saved["task"] == "tron1_flat" and saved["algo"] == "barlow" and saved["env"]["num_envs"] == 8
     # One line per iteration: iteration, reward, episode length, steps/s, ETA.
-    lines = [line for line in proc.stdout.splitlines() if re.match(r"\[\d/2\]", line)]
+    lines = [line for line in proc.stdout.splitlines() if re.match(r"\[\d/1\]", line)]  # numbered as saved
     assert len(lines) == 2 and all("steps/s" in line and "ETA" in line for line in lines)
     tags = scalar_tags(run_dir)
     for tag in ("Train/mean_reward", "Loss/learning_rate", "Loss/barlow", "Loss/barlow_on_diag",
@@ -94,7 +94,39 @@ def test_resume_continues_iterations_and_learning_rate(trained):
     assert f"at iteration 2, learning rate {lr:.6g}." in proc.stdout
     (resumed,) = (log_root / "tron1_flat").glob("*_resumed")
     assert (resumed / "model_2.pt").is_file() and read_checkpoint(resumed / "model_2.pt")["iter"] == 2
-    assert "[3/3]" in proc.stdout
+    assert "[2/2]" in proc.stdout
+
+
+def test_ctrl_c_saves_and_prints_a_command_that_resumes(tmp_path):
+    """SIGINT after the first iteration: the last completed iteration is saved and the printed command, pasted,
+    finds that checkpoint (its --log_root is not the default) and asks for the iterations that were left."""
+    import shlex
+    import signal
+
+    train = importlib.import_module("train")
+    from barlowwalk.cli import train_parser
+
+    log_root = tmp_path / "my logs"  # a space: the command must quote it
+    proc = subprocess.Popen([sys.executable, str(REPO / "train.py"), "--num_envs", "4", "--max_iterations", "1000",
+                             "--log_root", str(log_root), "--set", "train.save_interval=1000"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        if line.startswith("[") and "ETA" in line:
+            proc.send_signal(signal.SIGINT)
+            break
+    out = "".join(lines) + proc.communicate(timeout=300)[0]
+    assert proc.returncode == 130, out
+    command = out.strip().splitlines()[-1].strip()
+    words = shlex.split(command)
+    assert words[:3] == ["python", "train.py", "--resume"]
+    args = train_parser().parse_args(words[2:])
+    assert Path(args.log_root) == log_root and args.device is None
+    config, checkpoint = train.resume_source(args)
+    saved = int(checkpoint.stem.split("_")[1])
+    assert f"saved {checkpoint}" in out and args.max_iterations == 1000 - saved - 1
+    assert config == checkpoint.parent / "config.yaml"
 
 
 def test_play_prints_metrics_exports_and_onnx_matches_torch(trained):
@@ -164,6 +196,16 @@ def test_config_errors_name_the_key_and_the_closest_choices(kwargs, message):
         run_config.resolve(**kwargs)
 
 
+def test_a_list_without_brackets_gets_one_error_that_shows_the_fix():
+    from tron1_env.utils.config import ConfigError
+
+    from barlowwalk import run_config
+
+    with pytest.raises(ConfigError) as err:
+        run_config.resolve(sets=["train.actor.hidden_dims=64,32"])
+    assert str(err.value) == "'train.actor.hidden_dims' must be a list, got '64,32': write it in brackets, e.g. [64,32]."
+
+
 def test_set_scheme_and_algo_env_overrides():
     from barlowwalk import run_config
     from barlowwalk.train_config import list_algos
@@ -189,7 +231,10 @@ def test_evaluate_metrics_under_a_fixed_command():
     env = tron1_env.make("tron1_flat", num_envs=4, device="cpu", **command_overrides(command))
     metrics = evaluate(env, lambda obs: torch.zeros(env.num_envs, env.num_actions), 12, command)
     assert metrics["num_envs"] == 4 and metrics["num_steps"] == 12
-    assert 0.0 < metrics["episode_length"] <= 1.0 and metrics["falls"] >= 0
+    assert 0.0 < metrics["episode_length_steps"] <= 12 and metrics["falls"] >= 0
+    # relative to the episode's maximum (20 s at 50 Hz), not to the 12 steps run
+    assert metrics["max_episode_length"] == 1000
+    assert metrics["episode_length"] == pytest.approx(metrics["episode_length_steps"] / 1000)
     assert metrics["lin_vel_error"] > 0.0 and metrics["yaw_rate_error"] >= 0.0 and metrics["distance"] >= 0.0
     with pytest.raises(ValueError, match="command_overrides"):
         evaluate(env, lambda obs: torch.zeros(4, env.num_actions), 1, [1.0, 0.0, 0.0])

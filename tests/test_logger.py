@@ -52,3 +52,16 @@ def test_partial_episodes_are_not_recorded_and_the_window_travels(tmp_path):
     resumed.process_env_step(2 * torch.ones(8), torch.tensor([1.0] + [0.0] * 7), {})
     resumed.log(1, 1, 2, 0.1, 0.1, {}, 1e-3, torch.ones(2), None)
     assert sorted(resumed.rewbuffer) == [1.0, 2.0, 2.0]
+
+
+def test_console_line_is_numbered_like_checkpoints_and_eta_skips_the_compile(tmp_path, capsys):
+    """Iteration ``it`` prints ``[it/last]`` (``model_<it>.pt``); the ETA is the mean of the iterations after the
+    first (which compiles the kernels) times the iterations left."""
+    logger = _logger(RunLogger, 4, tmp_path / "a")
+    for it, seconds in zip(range(10, 13), (100.0, 2.0, 4.0)):  # a resumed run: iterations 10..19
+        logger.log(it, 10, 20, seconds / 2, seconds / 2, {}, 1e-3, torch.ones(2), None)
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split("]")[0] for line in lines] == ["[10/19", "[11/19", "[12/19"]
+    assert lines[0].endswith("ETA -")
+    assert lines[1].endswith("ETA 0:00:16")  # 2 s x 8 iterations left, not (102 / 2) x 8
+    assert lines[2].endswith("ETA 0:00:21")  # 3 s x 7

@@ -59,6 +59,9 @@ def _convert(value: Any, tp, path: str):
                 return _convert(value, arg, path)
             except ConfigError as err:
                 errors.append(str(err))
+        errors = list(dict.fromkeys(errors))  # e.g. tuple[int, ...] | list[int] both say "must be a list"
+        if len(errors) == 1:
+            raise ConfigError(errors[0])
         raise ConfigError(f"'{path}' = {value!r} fits none of {tp}: {'; '.join(errors)}")
     if origin is typing.Literal:
         choices = typing.get_args(tp)
@@ -67,7 +70,8 @@ def _convert(value: Any, tp, path: str):
         return value
     if origin in (list, tuple):
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"'{path}' must be a list, got {value!r}.")
+            example = f"[{value}]" if isinstance(value, str) and "," in value else "[1, 2]"
+            raise ConfigError(f"'{path}' must be a list, got {value!r}: write it in brackets, e.g. {example}.")
         (item_tp, *_) = typing.get_args(tp) or (Any,)
         items = [_convert(v, item_tp, f"{path}[{i}]") for i, v in enumerate(value)]
         return tuple(items) if origin is tuple else items  # YAML gives lists: a tuple field stays a tuple

@@ -56,6 +56,9 @@
     <mesh name="hip_R" file="hip_R_Link.STL"/>
     <mesh name="knee_R" file="knee_R_Link.STL"/>
     <mesh name="ankle_R" file="ankle_R_Link.STL"/>
+    <material name="limx_light" rgba="0.79 0.82 0.93 1" specular="0.2" shininess="0.2"/>
+    <material name="limx_white" rgba="0.95 0.95 0.95 1" specular="0.2" shininess="0.2"/>
+    <material name="limx_dark" rgba="0.27 0.27 0.27 1" specular="0.1" shininess="0.1"/>
   </asset>
 
   <default>
@@ -71,14 +74,15 @@
       <default class="foot">
         <geom type="box" condim="3" priority="1" friction="1.0 0.005 0.0001" rgba="0.27 0.27 0.27 0.5"/>
       </default>
-      <!-- Visual only: no contacts, no mass (the bodies' <inertial> is explicit anyway). URDF colours. -->
+      <!-- Visual only: no contacts, no mass (the bodies' <inertial> is explicit anyway). URDF colours, from
+           the materials: rgba 0.5 0.5 0.5 1 is MuJoCo's default, which lets a material's colour show. -->
       <default class="visual">
-        <geom type="mesh" contype="0" conaffinity="0" group="2" mass="0" rgba="0.79 0.82 0.93 1"/>
+        <geom type="mesh" contype="0" conaffinity="0" group="2" mass="0" material="limx_light" rgba="0.5 0.5 0.5 1"/>
         <default class="visual_white">
-          <geom rgba="0.95 0.95 0.95 1"/>
+          <geom material="limx_white"/>
         </default>
         <default class="visual_dark">
-          <geom rgba="0.27 0.27 0.27 1"/>
+          <geom material="limx_dark"/>
         </default>
       </default>
       <!-- Paper gains (BarlowWalk): abad/hip kp 100, knee kp 150, kv 1.5; ankle kp 45, kv 0.8.
@@ -105,11 +109,11 @@
       <inertial pos="45.76e-3 0.14e-3 -163.98e-3" mass="9.585"
                 fullinertia="140110.479e-6 110641.449e-6 98944.542e-6 534.939e-6 28184.116e-6 -27.278e-6"/>
       <geom name="base" type="box" pos="0.03 0 -0.072" size="0.135 0.13 0.095"/>
-      <!-- Visual base: the collision box's shell, a darker top and front panel, and a plate down to the
+      <!-- Visual base: the collision box's shell, a darker top and a front sensor strip, and a plate down to the
            hip-roll motors (the abad meshes start 0.03 m below the box). -->
       <geom name="base_vis" class="visual" type="box" pos="0.03 0 -0.072" size="0.135 0.13 0.095"/>
       <geom name="base_top_vis" class="visual_dark" type="box" pos="0.03 0 0.024" size="0.12 0.115 0.002"/>
-      <geom name="base_front_vis" class="visual_dark" type="box" pos="0.166 0 -0.06" size="0.002 0.1 0.06"/>
+      <geom name="base_front_vis" class="visual_dark" type="box" pos="0.166 0 -0.03" size="0.002 0.09 0.025"/>
       <geom name="base_plate_vis" class="visual_white" type="box" pos="-0.008 0 -0.186" size="0.066 0.1 0.019"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
       <!-- URDF link limx_imu (fixed joint limx_imu_joint), kept as its own massive body. -->
