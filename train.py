@@ -8,6 +8,7 @@ and (with ``--resume``) the checkpoint have all loaded. ``python train.py --help
 
 from __future__ import annotations
 
+import signal
 import sys
 
 from barlowwalk.cli import exit_on_config_error, train_parser
@@ -82,6 +83,8 @@ def main(argv: list[str] | None = None) -> None:
         print(f"Training {run.task} with {run.algo} on {device}: {run.env.num_envs} envs, "
               f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
     end = runner.current_learning_iteration + run.train.max_iterations
+    # Ctrl-C (or `timeout -s INT`) must reach us even when a shell started us in the background, which ignores SIGINT.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
     except KeyboardInterrupt:  # nothing is lost: keep the last completed iteration

@@ -15,10 +15,11 @@ CPU_NUM_ENVS = 64
 CPU_MAX_ITERATIONS = 200
 """Iterations on the CPU when ``--max_iterations`` is not given (the algo YAMLs ask for a GPU run's 10,000)."""
 CPU_RUN_SUMMARY = (
-    "about 6 minutes on 2 cores, after 1-2 minutes of kernel compilation on a first run: the reward and the "
-    "episode length rise (it learns to stay up longer), walking takes a GPU run"
+    "about 6 minutes on an idle 2-core machine (plus 1-2 minutes of kernel compilation the first time): the mean "
+    "episode length rises from about 20 to 70 steps of 1000 as it learns to stay up, walking takes a GPU run"
 )
-"""What the CPU defaults give, measured on the 2-core development machine (README, docs/results.md)."""
+"""What the CPU defaults give, measured on the 2-core development machine on 2026-12-16 (1.9 s per iteration; mean
+reward 0.13 -> 2.8, episode length 23 -> 67 steps over the 200 iterations)."""
 PLAY_NUM_ENVS = 64
 """Envs of ``play.py`` when ``--num_envs`` is not given."""
 

@@ -34,7 +34,7 @@ def decorate(spec) -> None:
     # A spotlight that follows the base from above casts sharp shadows on a ground of any size; the directional
     # fill light and the headlight keep the shaded side readable.
     base.add_light(name="key", type=mujoco.mjtLightType.mjLIGHT_SPOT, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-                   pos=[1.0, -1.0, 4.0], dir=[-0.25, 0.25, -1.0], cutoff=35, exponent=1, castshadow=True,
+                   pos=[1.5, -2.0, 3.0], dir=[-1.5, 2.0, -3.0], cutoff=40, exponent=1, castshadow=True,
                    diffuse=[0.8, 0.8, 0.8], specular=[0.2, 0.2, 0.2])
     spec.worldbody.add_light(name="fill", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0, 0, 10],
                              dir=[0.3, 0.5, -1.0], castshadow=False, diffuse=[0.35, 0.35, 0.35])
@@ -52,7 +52,7 @@ def render_model(env):
     return spec.compile()
 
 
-def tracking_camera(model, distance: float = 2.0, elevation: float = -12.0, azimuth: float = 150.0):
+def tracking_camera(model, distance: float = 1.7, elevation: float = -10.0, azimuth: float = 150.0):
     """A ``mujoco.MjvCamera`` that follows the base (the free joint's body) from front left, framing the robot."""
     import mujoco
 

@@ -1,10 +1,9 @@
 """Offscreen MP4 video of one robot (env 0) in :mod:`barlowwalk.scene`'s scene, from a camera that follows it.
 
 Headless rendering needs an OpenGL backend chosen before MuJoCo is imported (:func:`configure_gl`): ``egl`` on a
-machine with an NVIDIA GPU (the driver's libEGL), ``osmesa`` otherwise, which needs the system library
-``libOSMesa`` (Debian/Ubuntu: ``apt-get install libosmesa6``). Without a GPU, ``MUJOCO_GL=egl`` also works where
-Mesa's EGL is installed (``apt-get install libegl1 libegl-mesa0``; software rendering, as fast as OSMesa or faster).
-An explicit ``MUJOCO_GL`` is respected.
+machine with an NVIDIA GPU (the driver's libEGL); without one ``osmesa`` where the system library ``libOSMesa`` is
+installed (Debian/Ubuntu: ``apt-get install libosmesa6``), else ``egl`` where Mesa's EGL is (``apt-get install
+libegl1 libegl-mesa0``; software rendering). An explicit ``MUJOCO_GL`` is respected.
 This module imports MuJoCo (and ``tron1_env``) only inside its functions, so that :func:`configure_gl` can run first.
 Encoding needs ``imageio-ffmpeg`` (``pip install -e '.[video]'``), which ships its own ffmpeg binary.
 """
@@ -25,13 +24,25 @@ INSTALL_GL = {
 }
 
 
+def offscreen_backend() -> str | None:
+    """The headless OpenGL backend this machine can use: ``egl`` with an NVIDIA GPU, else ``osmesa`` where
+    libOSMesa is installed, else ``egl`` where a libEGL is (Mesa's renders in software); ``None`` if neither."""
+    import ctypes.util
+
+    if Path("/dev/nvidia0").exists() or shutil.which("nvidia-smi") is not None:
+        return "egl"
+    if ctypes.util.find_library("OSMesa"):
+        return "osmesa"
+    return "egl" if ctypes.util.find_library("EGL") else None
+
+
 def configure_gl() -> str:
-    """Set ``MUJOCO_GL`` (unless set) to ``egl`` where an NVIDIA GPU is visible, else ``osmesa``; returns it."""
+    """Set ``MUJOCO_GL`` (unless set) to :func:`offscreen_backend`'s choice (``osmesa`` if none, whose error
+    message says what to install); returns it."""
     if "MUJOCO_GL" not in os.environ:
         if "mujoco" in sys.modules:
             raise RuntimeError("configure_gl() must run before mujoco is imported.")
-        gpu = Path("/dev/nvidia0").exists() or shutil.which("nvidia-smi") is not None
-        os.environ["MUJOCO_GL"] = "egl" if gpu else "osmesa"
+        os.environ["MUJOCO_GL"] = offscreen_backend() or "osmesa"
     return os.environ["MUJOCO_GL"]
 
 
@@ -97,7 +108,6 @@ class VideoRecorder:
 
 def frame_strip(video: str | Path, out: str | Path, count: int = 5, width: int = 320) -> Path:
     """Save ``count`` evenly spaced frames of ``video`` side by side as one PNG, each scaled to ``width`` pixels."""
-    import imageio.v3 as iio
     import imageio_ffmpeg
     import numpy as np
 
@@ -109,7 +119,9 @@ def frame_strip(video: str | Path, out: str | Path, count: int = 5, width: int =
     strip = np.concatenate([f[::step, ::step] for f in picks], axis=1)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(str(out), strip)
+    from PIL import Image  # matplotlib's dependency
+
+    Image.fromarray(strip).quantize(256).save(out, optimize=True)  # a 256-colour PNG: small enough for a README
     return out
 
 

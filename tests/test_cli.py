@@ -7,7 +7,6 @@ of the same config machinery.
 
 from __future__ import annotations
 
-import ctypes.util
 import importlib.util
 import re
 import subprocess
@@ -33,8 +32,9 @@ def run_cli(script: str, *args: str, expect_ok: bool = True) -> subprocess.Compl
 
 
 def can_render_video() -> bool:
-    has_gl = ctypes.util.find_library("OSMesa") is not None or Path("/dev/nvidia0").exists()
-    return has_gl and importlib.util.find_spec("imageio_ffmpeg") is not None
+    from barlowwalk.video import offscreen_backend
+
+    return offscreen_backend() is not None and importlib.util.find_spec("imageio_ffmpeg") is not None
 
 
 @pytest.fixture(scope="module")
