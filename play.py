@@ -83,6 +83,10 @@ def main(argv: list[str] | None = None) -> None:
             from barlowwalk.video import check_encoder
 
             check_encoder()  # fail before the work, not after
+        if args.viewer:
+            from barlowwalk.viewer import check_display
+
+            check_display()
         device = cli.resolve_device(args.device)
         cli.configure_cpu_threads(device)
         run_config.import_modules(args.imports)

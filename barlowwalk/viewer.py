@@ -10,7 +10,20 @@ collision shapes are geom group 3 (key ``3``).
 
 from __future__ import annotations
 
+import os
+import sys
 import time
+
+NO_DISPLAY = "--viewer needs a desktop session (DISPLAY is not set); without one, film the policy: --video OUT.mp4."
+
+
+def check_display() -> None:
+    """Raise a ``ConfigError`` where no window can open (on Linux: neither ``DISPLAY`` nor ``WAYLAND_DISPLAY``);
+    GLFW would end the process with a bare "could not initialize GLFW" instead."""
+    from tron1_env.utils.config import ConfigError
+
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError(NO_DISPLAY)
 
 
 class LiveViewer:
@@ -23,6 +36,7 @@ class LiveViewer:
 
         from barlowwalk import scene
 
+        check_display()
         self.scene = scene
         self.model = scene.render_model(env)
         self.data = mujoco.MjData(self.model)

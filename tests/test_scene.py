@@ -71,3 +71,15 @@ def test_live_viewer_shows_world_zero(env):
         assert viewer.frames == 3
     finally:
         viewer.close()
+
+
+def test_viewer_without_a_display_is_one_clear_error(monkeypatch):
+    from tron1_env.utils.config import ConfigError
+
+    from barlowwalk.viewer import check_display
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    with pytest.raises(ConfigError, match="--video OUT.mp4"):
+        check_display()
