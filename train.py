@@ -39,7 +39,8 @@ def main(argv: list[str] | None = None) -> None:
     with exit_on_config_error():
         from tron1_env.utils.config import ConfigError
 
-        from barlowwalk import cli, run_config
+        from barlowwalk import cli, cpu_run, run_config
+        from barlowwalk.resume import resume_command
         from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
         from barlowwalk.runner import BarlowRunner
 
@@ -49,7 +50,7 @@ def main(argv: list[str] | None = None) -> None:
         config, checkpoint = resume_source(args)
 
         # On the CPU a task YAML's GPU-sized run gives way to a short one; a saved config keeps its own.
-        cpu_defaults = cli.cpu_defaults(args, device, config)
+        cpu_defaults = cpu_run.cpu_defaults(args, device, config)
         run = run_config.resolve(
             task=args.task,
             algo=args.algo,
@@ -68,7 +69,7 @@ def main(argv: list[str] | None = None) -> None:
         if run.train.max_iterations < 1:
             raise ConfigError("train.max_iterations (--max_iterations) must be at least 1.")
         if cpu_defaults:
-            print(cli.cpu_defaults_message(cpu_defaults))
+            print(cpu_run.cpu_defaults_message(cpu_defaults, run.task))
 
         cli.seed_everything(run.train.seed)
         runner = BarlowRunner.build(run, device)
@@ -92,7 +93,7 @@ def main(argv: list[str] | None = None) -> None:
         runner.save(str(checkpoint))
         left = end - runner.current_learning_iteration - 1
         print(f"\nInterrupted: saved {checkpoint}. To continue ({left} iterations left):\n"
-              f"  {cli.resume_command(__file__, args, run.task, run_dir, left)}")
+              f"  {resume_command(__file__, args, run.task, run_dir, left)}")
         return 130
     print(f"Done. Checkpoints, config and TensorBoard events in {run_dir}")
 

@@ -12,14 +12,6 @@ import sys
 
 CPU_NUM_ENVS = 64
 """Envs on the CPU when ``--num_envs`` is not given (the task YAMLs are sized for a GPU)."""
-CPU_MAX_ITERATIONS = 200
-"""Iterations on the CPU when ``--max_iterations`` is not given (the algo YAMLs ask for a GPU run's 10,000)."""
-CPU_RUN_SUMMARY = (
-    "about 6 minutes on an idle 2-core machine (plus 1-2 minutes of kernel compilation the first time): the mean "
-    "episode length rises from about 20 to 70 steps of 1000 as it learns to stay up, walking takes a GPU run"
-)
-"""What the CPU defaults give, measured on the 2-core development machine on 2026-12-16 (1.9 s per iteration; mean
-reward 0.13 -> 2.8, episode length 23 -> 67 steps over the 200 iterations)."""
 PLAY_NUM_ENVS = 64
 """Envs of ``play.py`` when ``--num_envs`` is not given."""
 
@@ -103,52 +95,6 @@ def resolve_device(requested: str | None) -> str:
 def sets_key(assignments: list[str], key: str) -> bool:
     """Whether one of the ``--set`` assignments sets ``key``."""
     return any(a.split("=", 1)[0].strip() == key for a in assignments)
-
-
-def cpu_defaults(args, device: str, config) -> dict[str, int]:
-    """The small run that replaces a task's GPU-sized defaults on the CPU: ``env.num_envs`` and
-    ``train.max_iterations`` where neither the flag nor a ``--set`` gives them; nothing on a GPU or for a saved
-    config (``--config``, ``--resume``), which keeps its own."""
-    if device != "cpu" or config is not None:
-        return {}
-    defaults = {}
-    if args.num_envs is None and not sets_key(args.set, "env.num_envs"):
-        defaults["env.num_envs"] = CPU_NUM_ENVS
-    if args.max_iterations is None and not sets_key(args.set, "train.max_iterations"):
-        defaults["train.max_iterations"] = CPU_MAX_ITERATIONS
-    return defaults
-
-
-def cpu_defaults_message(defaults: dict[str, int]) -> str:
-    """One line that says what :func:`cpu_defaults` chose and, for the full default run, what it will show."""
-    envs, iterations = defaults.get("env.num_envs"), defaults.get("train.max_iterations")
-    if envs and iterations:
-        return (f"No GPU in use: a short CPU run of {envs} envs x {iterations} iterations, {CPU_RUN_SUMMARY} "
-                "(--num_envs N, --max_iterations N for others).")
-    if envs:
-        return f"Running on the CPU with {envs} envs (no GPU in use; --num_envs N for more)."
-    return f"Running {iterations} iterations on the CPU (no GPU in use; --max_iterations N for others)."
-
-
-def resume_command(script: str, args, task: str, run_dir, iterations_left: int) -> str:
-    """A ``train.py`` command line to paste that resumes ``run_dir`` for ``iterations_left`` iterations: the flags
-    that find the run (``--task`` unless the default, ``--log_root`` unless ``logs``) and ``--device`` if given;
-    the rest is in the run's ``config.yaml``."""
-    import os
-    import shlex
-
-    from barlowwalk.run_config import DEFAULT_TASK
-
-    script = os.path.relpath(script) if not os.path.relpath(script).startswith("..") else os.path.abspath(script)
-    words = ["python", script, "--resume"]
-    if task != DEFAULT_TASK:
-        words += ["--task", task]
-    if args.log_root != "logs":
-        words += ["--log_root", args.log_root]
-    words += ["--load_run", run_dir.name, "--max_iterations", str(max(iterations_left, 1))]
-    if args.device is not None:
-        words += ["--device", args.device]
-    return shlex.join(words)
 
 
 def configure_cpu_threads(device: str) -> None:

@@ -206,6 +206,20 @@ def test_a_list_without_brackets_gets_one_error_that_shows_the_fix():
     assert str(err.value) == "'train.actor.hidden_dims' must be a list, got '64,32': write it in brackets, e.g. [64,32]."
 
 
+def test_cpu_run_defaults_give_way_to_flags_sets_and_saved_configs():
+    from barlowwalk import cpu_run
+    from barlowwalk.cli import train_parser
+
+    def defaults(*argv, device="cpu", config=None):
+        return cpu_run.cpu_defaults(train_parser().parse_args(list(argv)), device, config)
+
+    assert defaults() == {"env.num_envs": 64, "train.max_iterations": 200}
+    assert "about 6 minutes" in cpu_run.cpu_defaults_message(defaults(), "tron1_flat")
+    assert defaults("--max_iterations", "5") == {"env.num_envs": 64}
+    assert defaults("--set", "train.max_iterations=5", "--num_envs", "8") == {}
+    assert defaults(device="cuda:0") == {} and defaults(config="run/config.yaml") == {}
+
+
 def test_set_scheme_and_algo_env_overrides():
     from barlowwalk import run_config
     from barlowwalk.train_config import list_algos
