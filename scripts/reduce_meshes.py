@@ -1,6 +1,6 @@
 """Reduce LimX's TRON1 leg meshes to the small visual meshes in ``resources/robots/tron1/meshes/``.
 
-    pip install fast-simplification==0.2.0   # a dev-only tool, not a dependency of the package
+    pip install -e '.[dev]'   # fast-simplification, a dev-only tool
     python scripts/reduce_meshes.py ../shared/reference/tron1/meshes --faces 1200
 
 Reads each binary STL (metres, in its link's frame), merges the duplicated corners of its triangles, decimates it by
