@@ -11,6 +11,7 @@ and (with ``--resume``) the checkpoint have all loaded. ``python train.py --help
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
@@ -48,7 +49,8 @@ def main(argv: list[str] | None = None) -> None:
         from tron1_env.utils.config import ConfigError
 
         from barlowwalk import checkpoint as checkpoints
-        from barlowwalk import cli, distributed, recovery, run_config, validate
+        from barlowwalk import cli, cpu_run, distributed, recovery, run_config, validate
+        from barlowwalk.resume import resume_command
         from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
         from barlowwalk.runner import BarlowRunner
 
@@ -57,12 +59,8 @@ def main(argv: list[str] | None = None) -> None:
         run_config.import_modules(args.imports)
         config, checkpoint = resume_source(args)
 
-        # On the CPU a task YAML's GPU-sized num_envs gives way to a small default; a saved config keeps its own.
-        num_envs = args.num_envs
-        small_cpu_default = (device == "cpu" and num_envs is None and config is None
-                             and not cli.sets_key(args.set, "env.num_envs"))
-        if small_cpu_default:
-            num_envs = cli.CPU_NUM_ENVS
+        # On the CPU a task YAML's GPU-sized run gives way to a short one; a saved config keeps its own.
+        cpu_defaults = cpu_run.cpu_defaults(args, device, config)
         run = run_config.resolve(
             task=args.task,
             algo=args.algo,
@@ -70,11 +68,12 @@ def main(argv: list[str] | None = None) -> None:
             sets=args.set,
             imports=args.imports,
             flags={
-                "env.num_envs": num_envs,
+                "env.num_envs": args.num_envs,
                 "env.seed": args.seed,
                 "train.seed": args.seed,
                 "train.max_iterations": args.max_iterations,
                 "train.run_name": args.run_name,
+                **cpu_defaults,
             },
         )
         validate.check_training(run.to_dict())
@@ -83,8 +82,8 @@ def main(argv: list[str] | None = None) -> None:
             checkpoints.check_models_match(checkpoints.read_checkpoint(checkpoint), run.to_dict()["train"], checkpoint)
         for stale in checkpoints.remove_stale_temp_files(Path(args.log_root) / run.task):
             print(f"Removed {stale}, left by a run killed while saving.")
-        if small_cpu_default:
-            print(f"Running on the CPU with {num_envs} envs (no GPU in use; --num_envs N for more).")
+        if cpu_defaults:
+            print(cpu_run.cpu_defaults_message(cpu_defaults, run.task))
 
         cli.seed_everything(distributed.rank_seed(run.train.seed))
         runner = BarlowRunner.build(run, device)
@@ -108,13 +107,18 @@ def main(argv: list[str] | None = None) -> None:
                   f"{run.train.max_iterations} iteration(s). Run directory: {run_dir}", flush=True)
         run_dir = distributed.share_from_main(run_dir)
         runner.set_log_dir(run_dir)
+    end = runner.current_learning_iteration + run.train.max_iterations
+    # Ctrl-C (or `timeout -s INT`) must reach us even when a shell started us in the background, which ignores SIGINT.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
     except KeyboardInterrupt:  # nothing is lost: keep the last completed iteration
         if main_process:
             checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
             runner.save(str(checkpoint))
-            print(f"\nInterrupted: saved {checkpoint}. Continue with --resume --load_run {run_dir.name}")
+            left = end - runner.current_learning_iteration - 1
+            print(f"\nInterrupted: saved {checkpoint}. To continue ({left} iterations left):\n"
+                  f"  {resume_command(__file__, args, run.task, run_dir, left)}")
         return 130
     except Exception as err:  # keep the last finite weights and say how to resume
         if not main_process or not recovery.save_after_failure(runner, run_dir, err):

@@ -40,7 +40,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def train_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="train.py", description="Train a TRON1 locomotion policy with rsl-rl (BarlowWalk by default).")
+        prog="train.py", description="Train a TRON1 locomotion policy with rsl-rl (BarlowWalk by default).",
+        allow_abbrev=False)  # --num_env or --resum would otherwise start a real run
     _common(parser)
     parser.add_argument("--max_iterations", type=int, help="learning iterations to run (train.max_iterations)")
     parser.add_argument("--run_name", help="suffix of the run directory (train.run_name)")
@@ -56,7 +57,8 @@ def train_parser() -> argparse.ArgumentParser:
 
 def play_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="play.py", description="Evaluate a trained policy, print its metrics, export it, optionally film it.")
+        prog="play.py", description="Evaluate a trained policy, print its metrics, export it, optionally film it.",
+        allow_abbrev=False)
     _common(parser)
     parser.add_argument("--policy", metavar="FILE.pt",
                         help="play this checkpoint file instead of a run's (e.g. resources/policies/<file>.pt)")
@@ -64,6 +66,8 @@ def play_parser() -> argparse.ArgumentParser:
                         help="velocity command of every env: m/s forward, m/s left, rad/s (default: 0.5 0 0)")
     parser.add_argument("--num_steps", type=int, help="policy steps to run (default: one full episode)")
     parser.add_argument("--video", metavar="OUT.mp4", help="film env 0 with a tracking camera (offscreen)")
+    parser.add_argument("--viewer", action="store_true",
+                        help="watch env 0 in MuJoCo's interactive viewer, in real time (needs a display)")
     parser.add_argument("--export_dir", help="where to export the policy (default: exported/ beside the checkpoint)")
     parser.add_argument("--no_export", action="store_true", help="do not export the policy")
     return parser
