@@ -120,6 +120,6 @@ def test_checkpoint_resumes_in_a_single_process(torchrun, capsys):
     train.main(["--resume", "--log_root", str(log_root), "--load_run", run_dir.name, "--device", "cpu",
                 "--num_envs", "4", "--max_iterations", "1", "--run_name", "single"])
     out = capsys.readouterr().out
-    assert f"Resuming {run_dir / 'model_1.pt'} at iteration 2" in out and "[3/3]" in out
+    assert f"Resuming {run_dir / 'model_1.pt'} at iteration 2" in out and "[2/2]" in out
     (resumed,) = (log_root / "tron1_flat").glob("*_single")
     assert (resumed / "model_2.pt").is_file()

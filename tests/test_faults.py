@@ -520,7 +520,7 @@ def test_an_exception_during_training_saves_the_last_iteration_and_resume_contin
     train(["--resume", "--load_run", str(run_dir), "--log_root", str(log_root), "--max_iterations", "1"])
     out = capsys.readouterr().out
     assert f"Removed {run_dir}/.model_9.pt.{2**22 + 1}.tmp" in out
-    assert "at iteration 2," in out and "[3/3]" in out
+    assert "at iteration 2," in out and "[2/2]" in out  # console iterations are numbered like checkpoints
 
 
 def test_an_exception_with_non_finite_weights_saves_nothing_and_names_the_last_checkpoint(

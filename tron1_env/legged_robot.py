@@ -105,7 +105,7 @@ class LeggedRobot(VecEnv):
             adr = [int(self._named(mjm, "sensor", n).adr[0]) for n in names]
             return torch.tensor([[a + k for k in range(width)] for a in adr], device=self.device)
 
-        self.sole_geoms, self.sole_corners = self._sole_corners(mjm)
+        self.sole_geoms, self.sole_points, self.sole_radius = self._sole_points(mjm)
         self.foot_sensor_cols = sensor_columns(robot.foot_contact_sensors, 4)  # [2, 4]: found, fx, fy, fz
         self.termination_sensor_cols = sensor_columns(robot.termination_contact_sensors, 1)[:, 0]
         n = self.num_actions
@@ -113,24 +113,39 @@ class LeggedRobot(VecEnv):
             if len(getattr(robot, name)) != n:
                 raise ConfigError(f"'robot.{name}' needs {n} values, one per joint {self.joint_names}.")
 
-    def _sole_corners(self, mjm: mujoco.MjModel) -> tuple[torch.Tensor, torch.Tensor]:
-        """The foot bodies' colliding box geoms [G] and the corners of their bottom faces in the geom frame [G, 4, 3],
-        the points that can touch the ground first."""
+    def _sole_points(self, mjm: mujoco.MjModel) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The foot bodies' colliding geoms [G], and per geom 4 points in its frame [G, 4, 3] with a radius [G, 1]:
+        the lowest point of the geom is the lowest of ``point - radius * z`` (a box's bottom corners with radius 0,
+        a sphere's centre, a capsule's two end centres, with theirs)."""
+        foot_bodies = self.foot_bodies.tolist()
         geoms = [g for g in range(mjm.ngeom)
-                 if mjm.geom_bodyid[g] in self.foot_bodies.tolist() and mjm.geom_contype[g] | mjm.geom_conaffinity[g]]
-        if not geoms or any(mjm.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX for g in geoms):
-            raise ConfigError(f"'robot.foot_bodies' {self.cfg.robot.foot_bodies} need colliding box geoms (the soles),"
-                              " which reset places on the terrain.")
-        signs = torch.tensor([[1.0, 1.0, -1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, -1.0]])
-        size = torch.tensor(mjm.geom_size[geoms], dtype=torch.float)  # [G, 3] half-sizes
-        return torch.tensor(geoms, device=self.device), (size.unsqueeze(1) * signs).to(self.device)
+                 if mjm.geom_bodyid[g] in foot_bodies and mjm.geom_contype[g] | mjm.geom_conaffinity[g]]
+        points, radii = [], []
+        for g in geoms:
+            size, kind = mjm.geom_size[g], mjm.geom_type[g]
+            if kind == mujoco.mjtGeom.mjGEOM_BOX:
+                points.append([[sx * size[0], sy * size[1], -size[2]] for sx in (1, -1) for sy in (1, -1)])
+                radii.append(0.0)
+            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                points.append([[0.0, 0.0, 0.0]] * 4)
+                radii.append(size[0])
+            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                points.append([[0.0, 0.0, size[1]], [0.0, 0.0, -size[1]]] * 2)
+                radii.append(size[0])
+            else:
+                raise ConfigError(f"Geom '{mjm.geom(g).name}' of 'robot.foot_bodies' is a {mujoco.mjtGeom(kind).name}:"
+                                  " resets place soles made of boxes, spheres or capsules.")
+        if not geoms:
+            raise ConfigError(f"'robot.foot_bodies' {self.cfg.robot.foot_bodies} have no colliding geoms (soles).")
+        return (torch.tensor(geoms, device=self.device), torch.tensor(points, dtype=torch.float, device=self.device),
+                torch.tensor(radii, dtype=torch.float, device=self.device).unsqueeze(1))
 
     def _lowest_sole_clearance(self) -> torch.Tensor:
-        """[N] height of the lowest sole corner above the terrain under it, from the current body poses."""
+        """[N] height of the lowest sole point above the terrain under it, from the current geom poses."""
         pos = self.sim.geom_xpos[:, self.sole_geoms]  # [N, G, 3]
         rot = self.sim.geom_xmat[:, self.sole_geoms]  # [N, G, 3, 3]
-        corners = pos.unsqueeze(2) + torch.einsum("ngij,gcj->ngci", rot, self.sole_corners)  # [N, G, 4, 3]
-        clearance = corners[..., 2] - self.ground.sample(corners[..., :2])
+        points = pos.unsqueeze(2) + torch.einsum("ngij,gcj->ngci", rot, self.sole_points)  # [N, G, 4, 3]
+        clearance = points[..., 2] - self.sole_radius - self.ground.sample(points[..., :2])
         return clearance.flatten(1).amin(dim=1)
 
     @staticmethod
