@@ -39,47 +39,40 @@ def command_overrides(command: Sequence[float], cfg=None) -> dict[str, object]:
 
 
 @torch.inference_mode()
-def evaluate(
+def rollout(
     env,
     policy,
     num_steps: int,
-    command: Sequence[float],
     window: int = TRACKING_WINDOW,
     on_step: Callable[[object], None] | None = None,
-) -> dict[str, float]:
-    """Run the deterministic ``policy`` for ``num_steps`` steps on every env of ``env`` and measure it.
+) -> dict[str, torch.Tensor]:
+    """Run the deterministic ``policy`` for ``num_steps`` steps on every env of ``env``; per-env statistics.
 
     Args:
-        env: A ``LeggedRobot`` built with :func:`command_overrides` of ``command`` (checked).
+        env: A ``LeggedRobot`` (every env at the start of an episode, as after construction).
         policy: ``policy(obs) -> actions``, e.g. ``runner.get_inference_policy()``; its ``reset(dones)`` is called
             at episode ends when it has one (recurrent policies).
         num_steps: Policy steps; ``env.max_episode_length`` gives every env one full episode.
-        command: ``(vx, vy, yaw_rate)`` in m/s and rad/s.
-        window: Tracking errors are averaged over the first ``window`` steps of every episode.
+        window: Steps after each episode start that the ``window_*`` sums cover.
         on_step: Called with ``env`` after every step (e.g. a video recorder).
 
     Returns:
-        ``episode_length``: mean length of each env's first episode as a fraction of the longest possible,
-        ``min(num_steps, env.max_episode_length)`` (1.0: no env fell);
-        ``lin_vel_error`` (m/s), ``yaw_rate_error`` (rad/s): mean |command - base velocity| (planar) and
-        |command - yaw rate| over the first ``window`` steps of every episode;
-        ``lin_vel_error_all``, ``yaw_rate_error_all``: the same over all steps;
-        ``falls``: episodes that ended in a fall (all episodes); ``fall_fraction``: share of envs whose first
-        episode ended in a fall; ``episodes``: episodes that ended (falls and time-outs);
-        ``distance``: mean planar distance (m) from start to end of each env's first episode;
-        ``num_envs``, ``num_steps``, ``window``.
+        ``{name: [N] tensor}`` on the env's device. Of each env's first episode: ``first_length`` (steps),
+        ``first_fell`` (bool: it ended in a fall), ``first_distance`` (planar distance from its start to its end, m),
+        ``first_lin_error``, ``first_yaw_error`` (sums over its steps of |command - base velocity| (planar, m/s)
+        and |command - yaw rate| (rad/s)). Of all episodes: ``window_lin_error``, ``window_yaw_error``,
+        ``window_steps`` (the same sums and the step count over the first ``window`` steps of every episode),
+        ``lin_error``, ``yaw_error`` (sums over all steps), ``falls``, ``episodes`` (episodes that ended in a fall;
+        that ended at all).
     """
     n, dev = env.num_envs, env.device
-    target = torch.tensor([float(c) for c in command], device=dev)
-    if not torch.allclose(env.commands, target.expand_as(env.commands)):
-        raise ValueError(f"The env's commands are not {list(command)}: build it with command_overrides(command).")
-
+    stats = {k: torch.zeros(n, device=dev) for k in (
+        "first_length", "first_lin_error", "first_yaw_error", "window_lin_error", "window_yaw_error", "window_steps",
+        "lin_error", "yaw_error", "falls", "episodes")}
     first_alive = torch.ones(n, dtype=torch.bool, device=dev)
     first_fell = torch.zeros(n, dtype=torch.bool, device=dev)
-    first_length = torch.zeros(n, device=dev)
     displacement = torch.zeros(n, 2, device=dev)
     since_start = torch.zeros(n, dtype=torch.long, device=dev)
-    sums = {k: torch.zeros((), device=dev) for k in ("lin_w", "yaw_w", "count_w", "lin", "yaw", "falls", "episodes")}
 
     if hasattr(policy, "reset"):
         policy.reset()
@@ -93,39 +86,82 @@ def evaluate(
         fell = dones & ~extras["time_outs"].bool()
         lin, yaw = extras["episode"]["Metrics/lin_vel_error"], extras["episode"]["Metrics/ang_vel_error"]
         in_window = (since_start < window).float()
-        sums["lin_w"] += (lin * in_window).sum()
-        sums["yaw_w"] += (yaw * in_window).sum()
-        sums["count_w"] += in_window.sum()
-        sums["lin"] += lin.sum()
-        sums["yaw"] += yaw.sum()
-        sums["falls"] += fell.sum()
-        sums["episodes"] += dones.sum()
+        first = first_alive.float()
+        stats["window_lin_error"] += lin * in_window
+        stats["window_yaw_error"] += yaw * in_window
+        stats["window_steps"] += in_window
+        stats["lin_error"] += lin
+        stats["yaw_error"] += yaw
+        stats["first_lin_error"] += lin * first
+        stats["first_yaw_error"] += yaw * first
+        stats["first_length"] += first
+        stats["falls"] += fell.float()
+        stats["episodes"] += dones.float()
 
         moved = first_alive & ~dones  # a done env's new position is its reset position
         displacement += (env.sim.qpos[:, 0:2] - position) * moved.unsqueeze(1)
-        first_length += first_alive.float()
         first_fell |= first_alive & fell
         first_alive &= ~dones
         since_start = torch.where(dones, 0, since_start + 1)
         if on_step is not None:
             on_step(env)
+    stats["first_fell"] = first_fell
+    stats["first_distance"] = displacement.norm(dim=1)
+    return stats
 
-    s = {k: float(v) for k, v in sums.items()}  # one host sync per metric, at the end
+
+def evaluate(
+    env,
+    policy,
+    num_steps: int,
+    command: Sequence[float],
+    window: int = TRACKING_WINDOW,
+    on_step: Callable[[object], None] | None = None,
+) -> dict[str, float]:
+    """Run the deterministic ``policy`` for ``num_steps`` steps on every env of ``env`` and measure it.
+
+    Args:
+        env: A ``LeggedRobot`` built with :func:`command_overrides` of ``command`` (checked).
+        policy, num_steps, window, on_step: As for :func:`rollout`.
+        command: ``(vx, vy, yaw_rate)`` in m/s and rad/s.
+
+    Returns:
+        ``episode_length``: mean length of each env's first episode as a fraction of the longest possible,
+        ``min(num_steps, env.max_episode_length)`` (1.0: no env fell);
+        ``lin_vel_error`` (m/s), ``yaw_rate_error`` (rad/s): mean |command - base velocity| (planar) and
+        |command - yaw rate| over the first ``window`` steps of every episode;
+        ``lin_vel_error_all``, ``yaw_rate_error_all``: the same over all steps;
+        ``falls``: episodes that ended in a fall (all episodes); ``fall_fraction``: share of envs whose first
+        episode ended in a fall; ``episodes``: episodes that ended (falls and time-outs);
+        ``distance``: mean planar distance (m) from start to end of each env's first episode;
+        ``num_envs``, ``num_steps``, ``window``.
+    """
+    check_command(env, command)
+    n = env.num_envs
+    per_env = rollout(env, policy, num_steps, window, on_step)
+    s = {k: float(v.float().sum()) for k, v in per_env.items()}  # one host sync per metric, at the end
     steps = max(num_steps, 1) * n
     return {
-        "episode_length": float(first_length.mean()) / max(1, min(num_steps, int(env.max_episode_length))),
-        "lin_vel_error": s["lin_w"] / max(s["count_w"], 1.0),
-        "yaw_rate_error": s["yaw_w"] / max(s["count_w"], 1.0),
-        "lin_vel_error_all": s["lin"] / steps,
-        "yaw_rate_error_all": s["yaw"] / steps,
+        "episode_length": s["first_length"] / n / max(1, min(num_steps, int(env.max_episode_length))),
+        "lin_vel_error": s["window_lin_error"] / max(s["window_steps"], 1.0),
+        "yaw_rate_error": s["window_yaw_error"] / max(s["window_steps"], 1.0),
+        "lin_vel_error_all": s["lin_error"] / steps,
+        "yaw_rate_error_all": s["yaw_error"] / steps,
         "falls": int(s["falls"]),
-        "fall_fraction": float(first_fell.float().mean()),
+        "fall_fraction": s["first_fell"] / n,
         "episodes": int(s["episodes"]),
-        "distance": float(displacement.norm(dim=1).mean()),
+        "distance": s["first_distance"] / n,
         "num_envs": n,
         "num_steps": num_steps,
         "window": window,
     }
+
+
+def check_command(env, command: Sequence[float]) -> None:
+    """Raise ``ValueError`` unless every env of ``env`` has the command ``(vx, vy, yaw_rate)``."""
+    target = torch.tensor([float(c) for c in command], device=env.device)
+    if not torch.allclose(env.commands, target.expand_as(env.commands)):
+        raise ValueError(f"The env's commands are not {list(command)}: build it with command_overrides(command).")
 
 
 def format_metrics(metrics: dict[str, float]) -> str:

@@ -88,14 +88,34 @@ class TerrainCurriculum:
         self.origins = terrain.origins_tensor(device)
         self.platform_radius = torch.as_tensor(terrain.platform_radius, device=device)
         max_init = cfg.max_init_level if cfg.enabled else self.num_levels - 1
+        self.col_type_ids = torch.as_tensor(terrain.col_type_ids, device=device)
+        self.all_type_names = list(terrain.cfg.types)
         self.levels, self.cols = assign_tiles(num_envs, self.num_levels, num_cols, max_init, device, generator)
-        env_types = torch.as_tensor(terrain.col_type_ids, device=device)[self.cols]  # [N]
-        counts = torch.bincount(env_types, minlength=len(terrain.cfg.types)).cpu()  # once, at construction
-        present = [k for k in range(len(terrain.cfg.types)) if counts[k] > 0]
-        self.type_names = [terrain.cfg.types[k] for k in present]
+        self._index_types()
+
+    def _index_types(self) -> None:
+        """``type_names`` and the weights of the per-type mean levels, from ``cols`` (one host sync)."""
+        env_types = self.col_type_ids[self.cols]  # [N]
+        counts = torch.bincount(env_types, minlength=len(self.all_type_names)).cpu()
+        present = [k for k in range(len(self.all_type_names)) if counts[k] > 0]
+        self.type_names = [self.all_type_names[k] for k in present]
         # [N, T]: env i has terrain type type_names[t]; per-type mean levels are one matrix product.
-        one_hot = env_types.unsqueeze(1) == torch.tensor(present, device=device).unsqueeze(0)
+        one_hot = env_types.unsqueeze(1) == torch.tensor(present, device=env_types.device).unsqueeze(0)
         self._type_weights = one_hot.float() / one_hot.sum(dim=0, keepdim=True)
+
+    def place(self, levels: torch.Tensor, cols: torch.Tensor) -> None:
+        """Put env i on tile (``levels[i]``, ``cols[i]``) (both [N] int); it spawns there from its next reset.
+        With ``cfg.enabled`` false the envs stay there (an evaluation at fixed levels)."""
+        n = self.levels.shape[0]
+        if levels.shape != (n,) or cols.shape != (n,):
+            raise ValueError(f"place: levels and cols must have shape [{n}], got {tuple(levels.shape)}, "
+                             f"{tuple(cols.shape)}")
+        num_cols = self.origins.shape[1]
+        if bool((levels < 0).any() | (levels >= self.num_levels).any() | (cols < 0).any() | (cols >= num_cols).any()):
+            raise ValueError(f"place: levels must be in [0, {self.num_levels - 1}] and cols in [0, {num_cols - 1}]")
+        self.levels.copy_(levels)
+        self.cols.copy_(cols)
+        self._index_types()
 
     def env_origins(self) -> torch.Tensor:
         """[N, 3] centre of each env's tile (x, y, ground height)."""

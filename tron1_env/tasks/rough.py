@@ -118,6 +118,20 @@ class LeggedRobotRough(LeggedRobot):
         return log
 
     # ------------------------------------------------------------------------------------------------
+    def place_on_tiles(self, levels: torch.Tensor, cols: torch.Tensor) -> None:
+        """Move env i to terrain tile (``levels[i]``, ``cols[i]``) (both [N] int) and start a new episode in
+        every env: an evaluation at fixed terrain levels. Needs ``curriculum.terrain.enabled: false`` (else the
+        curriculum would move the robots again at their next reset, where they otherwise respawn on their tile)."""
+        if self.terrain_curriculum is None:
+            raise ConfigError("place_on_tiles needs a heightfield terrain ('terrain.type: heightfield').")
+        if self.cfg.curriculum.terrain.enabled:
+            raise ConfigError("place_on_tiles: set 'curriculum.terrain.enabled' to false, or the terrain curriculum "
+                              "moves the robots off their tiles.")
+        self.terrain_curriculum.place(levels.to(self.device), cols.to(self.device))
+        everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+        self._reset(everyone)
+        self.obs = self._compute_observations(everyone)
+
     def _tracking_fraction(self) -> torch.Tensor:
         """[3] mean tracking reward per second of the envs' last finished episodes over its weight, for the
         (vx, vy, yaw rate) commands: 1 is perfect tracking for a whole episode."""
