@@ -100,3 +100,19 @@ def load_policy(
     runner = BarlowRunner.build(run, device)
     runner.load(str(path), load_cfg={"actor": True}, map_location=device)
     return LoadedPolicy(runner.env, runner.get_inference_policy(device), run, path, checkpoint.get("iter"))
+
+
+def parse_methods(specs: list[str]) -> dict[str, Path]:
+    """``["barlow=logs/a/model_9.pt", "logs/b"]`` -> ``{"barlow": ..., "b": ...}``: ``LABEL=CHECKPOINT_OR_RUN``, or
+    a bare path labelled by its name (a run directory's, or the file's without ``.pt``)."""
+    methods: dict[str, Path] = {}
+    for spec in specs:
+        label, sep, path = spec.partition("=")
+        if not sep:
+            label, path = Path(spec).stem, spec
+        if not label or not path:
+            raise ConfigError(f"'{spec}': give LABEL=CHECKPOINT_OR_RUN, e.g. barlow=logs/tron1_flat/<run>.")
+        if label in methods:
+            raise ConfigError(f"'{spec}': the label '{label}' is given twice.")
+        methods[label] = Path(path)
+    return methods
