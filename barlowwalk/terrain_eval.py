@@ -14,7 +14,9 @@ Everything else is as in training (the checkpoint's env config; a policy trained
 domain randomization, pushes and observation noise stay on unless ``--no_domain_rand`` / ``--no_push`` /
 ``--set env.observations.noise.enabled=false``. A tile is 8 m and a 20 s episode at 0.5 m/s asks for 5 m, so a robot
 that succeeds leaves its tile (4 m from the centre to an edge) and ends on a neighbour: a tile of the next or the
-previous level of its type, another type's tile, or the flat border, as in training.
+previous level of its type, another type's tile, or the flat border, as in training. So the tables also give the
+share of envs that reached the edge of their own tile before any fall (``exit_rate``, the curriculum's rule for
+moving up a level), which only the cell's own tile decides; ``--episode_s 8`` (4 m at 0.5 m/s) keeps most of the walk on the tile.
 
 Writes ``terrain_eval.json`` (every cell's numbers), ``terrain_eval.csv``, ``terrain_eval.md`` (the tables printed)
 and ``terrain_eval.png`` (heatmaps of the success rate and the tracking error) into ``--out``.
@@ -40,7 +42,7 @@ PASS_RATE = 0.8
 """A type's passed level is the highest level at which this share of the envs (and of every easier level's) succeed."""
 ENVS_PER_CELL = {"cuda": 64, "cpu": 2}
 """Default envs per cell by device type."""
-METRICS = ("success_rate", "fall_rate", "distance", "lin_vel_error", "yaw_rate_error", "episode_length")
+METRICS = ("success_rate", "exit_rate", "fall_rate", "distance", "lin_vel_error", "yaw_rate_error", "episode_length")
 
 
 @dataclass
@@ -113,21 +115,42 @@ def eval_overrides(speed: float, domain_rand: bool = True, push: bool = True, ep
     return overrides
 
 
+class TileExits:
+    """``rollout`` callback: which envs reached the edge of their own tile in their first episode, i.e. before any
+    fall (the terrain curriculum's rule for moving up a level). Call it after every step from the placement on."""
+
+    def __init__(self, env, assignment: CellAssignment) -> None:
+        curriculum = env.terrain_curriculum
+        self.origins = curriculum.origins[assignment.levels, assignment.cols, 0:2]  # [N, 2]
+        self.half_tile = curriculum.tile_size / 2
+        self.steps = 0
+        self.exited = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+
+    def __call__(self, env) -> None:
+        self.steps += 1
+        first_episode = env.episode_length_buf == self.steps  # 0 after a reset
+        offset = (env.sim.qpos[:, 0:2] - self.origins).abs().amax(dim=1)
+        self.exited |= first_episode & (offset >= self.half_tile)
+
+
 def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_steps: int | None = None) -> list[dict]:
     """Place the envs (``env.place_on_tiles``), run one episode of ``policy`` and measure every cell.
 
     Returns one dict per cell of ``assignment.cells``: ``type``, ``level``, ``envs``, ``success_rate`` (share of
     envs whose first episode had no fall and ended at least ``SUCCESS_FRACTION`` of the commanded distance from its
     start), ``fall_rate``, ``distance`` (mean distance from start to end, m), ``required_distance`` (m),
-    ``lin_vel_error`` (m/s), ``yaw_rate_error`` (rad/s) (mean over the steps of the first episodes) and
-    ``episode_length`` (mean first-episode length as a share of the steps run).
+    ``lin_vel_error`` (m/s), ``yaw_rate_error`` (rad/s) (mean over the steps of the first episodes),
+    ``episode_length`` (mean first-episode length as a share of the steps run) and ``exit_rate`` (share of envs
+    that reached the edge of their own tile before any fall: the curriculum's move-up rule, which the neighbouring
+    tiles cannot spoil).
     """
     from barlowwalk.evaluate import check_command, rollout
 
     check_command(env, [speed, 0.0, 0.0])
     env.place_on_tiles(assignment.levels, assignment.cols)
     steps = int(num_steps or env.max_episode_length)
-    stats = rollout(env, policy, steps)
+    exits = TileExits(env, assignment)
+    stats = rollout(env, policy, steps, on_step=exits)
     duration = min(steps, int(env.max_episode_length)) * env.dt
     required = SUCCESS_FRACTION * abs(speed) * duration
     success = ~stats["first_fell"] & (stats["first_distance"] >= required)
@@ -140,7 +163,7 @@ def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_st
     envs = per_cell(torch.ones_like(ids))
     sums = {name: per_cell(stats[name]) for name in ("first_fell", "first_distance", "first_lin_error",
                                                      "first_yaw_error", "first_length")}
-    successes = per_cell(success)
+    successes, exited = per_cell(success), per_cell(exits.exited)
     results = []
     for c, (terrain_type, level) in enumerate(assignment.cells):
         n, length = envs[c], max(sums["first_length"][c], 1.0)
@@ -149,6 +172,7 @@ def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_st
             "level": level,
             "envs": int(n),
             "success_rate": successes[c] / n,
+            "exit_rate": exited[c] / n,
             "fall_rate": sums["first_fell"][c] / n,
             "distance": sums["first_distance"][c] / n,
             "required_distance": required,
@@ -174,8 +198,8 @@ def passed_levels(results: list[dict], pass_rate: float = PASS_RATE) -> dict[str
 
 
 def format_tables(results: list[dict], pass_rate: float = PASS_RATE) -> str:
-    """Markdown: the success rate per type (rows) and level (columns) with each type's passed level, then the mean
-    linear-velocity error per cell."""
+    """Markdown: the success rate per type (rows) and level (columns) with each type's passed level, then the share
+    of envs that left their tile before any fall, and the mean linear-velocity error per cell."""
     types = list(dict.fromkeys(r["type"] for r in results))
     levels = sorted({r["level"] for r in results})
     by_cell = {(r["type"], r["level"]): r for r in results}
@@ -197,6 +221,10 @@ def format_tables(results: list[dict], pass_rate: float = PASS_RATE) -> str:
         f"{results[0]['required_distance']:.2f} m); passed: highest level with >= {pass_rate:.0%} there and below",
         "",
         *table("success_rate", ".0%", "passed"),
+        "",
+        "Reached the edge of the own tile before any fall (the terrain curriculum's move-up rule)",
+        "",
+        *table("exit_rate", ".0%"),
         "",
         "Linear-velocity tracking error (m/s, mean over the steps of the first episodes)",
         "",

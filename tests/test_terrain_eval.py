@@ -14,7 +14,7 @@ import tron1_env
 from tron1_env.terrain import Terrain, TerrainCfg
 from tron1_env.utils.config import ConfigError
 
-from barlowwalk.terrain_eval import assign_cells, format_tables, main, passed_levels
+from barlowwalk.terrain_eval import TileExits, assign_cells, format_tables, main, passed_levels
 from eval_fixtures import SMALL_TERRAIN, SMALL_TERRAIN_SETS, TRAINED_FLAT, save_untrained_checkpoint
 
 EVAL_FLAGS = ["--episode_s", "2", "--no_domain_rand", "--no_push", "--device", "cpu"]
@@ -76,6 +76,21 @@ def test_placed_envs_start_and_respawn_on_their_tile(rough_env):
     assert torch.equal(curriculum.levels, levels) and torch.equal(curriculum.cols, cols)  # the curriculum is off
 
 
+def test_tile_exits_count_only_the_first_episode(rough_env, small_terrain):
+    env = rough_env
+    assignment = assign_cells(env.terrain, ["rough", "stairs_up"], [1], env.num_envs, "cpu")
+    env.place_on_tiles(assignment.levels, assignment.cols)
+    exits = TileExits(env, assignment)
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    exits(env)
+    assert not bool(exits.exited.any())  # one step from the spawn point
+    env.sim.qpos[0:2, 0] += env.cfg.terrain.tile_size  # two robots over the tile's edge...
+    env.episode_length_buf[1] = 0  # ...the second one in a later episode
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    exits(env)
+    assert exits.exited.tolist() == [True] + [False] * (env.num_envs - 1)
+
+
 def test_placing_needs_the_terrain_curriculum_off():
     env = tron1_env.make("tron1_rough", num_envs=2, device="cpu", **SMALL_TERRAIN)
     with pytest.raises(ConfigError, match="curriculum.terrain.enabled"):
@@ -85,8 +100,8 @@ def test_placing_needs_the_terrain_curriculum_off():
 def test_passed_level_is_the_highest_level_passed_at_and_below():
     cells = [("rough", 0, 1.0), ("rough", 1, 0.9), ("rough", 2, 0.5), ("rough", 3, 1.0),
              ("stairs_up", 0, 0.25), ("stairs_up", 1, 1.0)]
-    results = [{"type": t, "level": l, "envs": 4, "success_rate": s, "lin_vel_error": 0.1, "required_distance": 5.0}
-               for t, l, s in cells]
+    results = [{"type": t, "level": l, "envs": 4, "success_rate": s, "exit_rate": 0.0, "lin_vel_error": 0.1,
+                "required_distance": 5.0} for t, l, s in cells]
     assert passed_levels(results, 0.8) == {"rough": 1, "stairs_up": None}
     assert passed_levels(results, 0.5) == {"rough": 3, "stairs_up": None}
     table = format_tables(results, 0.8)
