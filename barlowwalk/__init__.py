@@ -6,9 +6,14 @@
 - :mod:`barlowwalk.runner`: ``BarlowRunner``, rsl-rl's ``OnPolicyRunner`` with atomic checkpoints and a one-line log
 - :mod:`barlowwalk.checkpoint`: atomic checkpoint writes, reading a checkpoint and the run config it carries
 - :mod:`barlowwalk.logger`: rsl-rl's logger with one console line per iteration and no host sync per env step
-- :mod:`barlowwalk.evaluate`: ``evaluate(env, policy, num_steps, command)``, the play metrics
+- :mod:`barlowwalk.evaluate`: ``evaluate(env, policy, num_steps, command)``, the play metrics (``rollout``: per env)
+- :mod:`barlowwalk.loading`: a checkpoint's policy and an env for it, with evaluation overrides
+- :mod:`barlowwalk.terrain_eval`, :mod:`barlowwalk.tracking`, :mod:`barlowwalk.latent`, :mod:`barlowwalk.reproduce`:
+  the paper's evaluation figures (success per terrain type and level, tracking after a command, latent t-SNE; all
+  at once), see ``docs/reproduction.md``
 - :mod:`barlowwalk.exporting`: export metadata (joint order, gains, scales, ...) and the ONNX-vs-torch check
 - :mod:`barlowwalk.video`: offscreen MuJoCo video of one robot
+- :mod:`barlowwalk.curves`: training curves of a run, or of several runs compared (seeds as a band)
 - :mod:`barlowwalk.cli`: the command-line flags shared by ``train.py`` and ``play.py``
 
 Submodules are imported on use: ``import barlowwalk`` imports neither torch nor MuJoCo.

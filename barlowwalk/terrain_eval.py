@@ -253,7 +253,8 @@ def plot_heatmaps(results: list[dict], out: str | Path, title: str = "") -> None
         image = axis.imshow(grid, cmap=cmap, vmin=vmin, vmax=vmax, aspect="auto")
         for (i, j), value in np.ndenumerate(grid):
             if np.isfinite(value):
-                axis.text(j, i, fmt.format(value), ha="center", va="center", fontsize=8)
+                axis.text(j, i, fmt.format(value), ha="center", va="center", fontsize=8,
+                          bbox={"facecolor": "white", "alpha": 0.6, "linewidth": 0, "pad": 1})
         axis.set_xticks(range(len(levels)), [str(level) for level in levels])
         axis.set_yticks(range(len(types)), types)
         axis.set_xlabel("terrain level")
