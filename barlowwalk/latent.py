@@ -218,9 +218,10 @@ def run_latent(
     out_dir.mkdir(parents=True, exist_ok=True)
     result = {**scores, "types": types, "level": level, "checkpoint": str(loaded.checkpoint),
               "iteration": loaded.iteration, "algo": loaded.run.algo, "num_envs": num_envs, "device": device,
-              "steps": int(num_steps or loaded.env.max_episode_length), "stride": stride, "z_dim": samples["z"].shape[1]}
-    torch.save({"z": samples["z"][index].cpu(), "type": samples["cell"][index].cpu(), "env": samples["env"][index].cpu(),
-                "types": types}, out_dir / "latent.pt")
+              "steps": int(num_steps or loaded.env.max_episode_length), "stride": stride,
+              "z_dim": samples["z"].shape[1]}
+    torch.save({"z": samples["z"][index].cpu(), "type": samples["cell"][index].cpu(),
+                "env": samples["env"][index].cpu(), "types": types}, out_dir / "latent.pt")
     if figure and scores["knn_accuracy"] is not None:
         points = embed_tsne(samples["z"][index], seed or 0)
         title = (f"{Path(loaded.checkpoint).name} ({loaded.run.algo}), level {level}: k-NN accuracy "

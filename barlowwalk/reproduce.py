@@ -6,10 +6,11 @@
 For every ``--policy LABEL=...``: the fixed-level terrain evaluation (:mod:`barlowwalk.terrain_eval`, into
 ``terrain/<label>/``) and the latent space (:mod:`barlowwalk.latent`, into ``latent/<label>/``; skipped, with the
 reason in the summary, for an actor without a history encoder); for all of them together the tracking error after a
-new command (:mod:`barlowwalk.tracking`, into ``tracking/``, on tron1_flat for every method); and with ``--run`` the training curves
-(:mod:`barlowwalk.curves`, ``curves.png``). ``summary.md`` collects every table and figure. The options of the
-single tools that matter for cost are here too (``--types``, ``--levels``, ``--terrain_envs``, ``--episode_s``,
-``--tracking_envs``, ``--latent_level``, ``--latent_envs``, ``--latent_steps``); ``--skip`` leaves parts out.
+new command (:mod:`barlowwalk.tracking`, into ``tracking/``, on tron1_flat for every method); and with ``--run`` the
+training curves (:mod:`barlowwalk.curves`, ``curves.png``). ``summary.md`` collects every table and figure. The
+options of the single tools that matter for cost are here too (``--types``, ``--levels``, ``--terrain_envs``,
+``--episode_s``, ``--tracking_envs``, ``--latent_level``, ``--latent_envs``, ``--latent_steps``); ``--skip`` leaves
+parts out.
 ``--set`` goes to every part, so its keys must exist in tron1_flat's env config too (the tracking's).
 """
 
@@ -76,7 +77,8 @@ def run_all(args) -> str:
         lines += ["", "## Latent space per terrain type (the paper's t-SNE figure)", "",
                   f"Level {args.latent_level}; k-NN accuracy on z_t (k = {latent.KNN_K}, neighbours from other envs) "
                   "and silhouette of the terrain types.", "",
-                  "| method | k-NN accuracy | chance | silhouette | samples per type | figure |", "|---|---|---|---|---|---|"]
+                  "| method | k-NN accuracy | chance | silhouette | samples per type | figure |",
+                  "|---|---|---|---|---|---|"]
         for label, source in methods.items():
             try:
                 result = latent.run_latent(

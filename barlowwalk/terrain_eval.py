@@ -16,7 +16,8 @@ domain randomization, pushes and observation noise stay on unless ``--no_domain_
 that succeeds leaves its tile (4 m from the centre to an edge) and ends on a neighbour: a tile of the next or the
 previous level of its type, another type's tile, or the flat border, as in training. So the tables also give the
 share of envs that reached the edge of their own tile before any fall (``exit_rate``, the curriculum's rule for
-moving up a level), which only the cell's own tile decides; ``--episode_s 8`` (4 m at 0.5 m/s) keeps most of the walk on the tile.
+moving up a level), which only the cell's own tile decides; ``--episode_s 8`` (4 m at 0.5 m/s) keeps most of the
+walk on the tile.
 
 Writes ``terrain_eval.json`` (every cell's numbers), ``terrain_eval.csv``, ``terrain_eval.md`` (the tables printed)
 and ``terrain_eval.png`` (heatmaps of the success rate and the tracking error) into ``--out``.
@@ -277,7 +278,8 @@ def write_outputs(results: list[dict], meta: dict, out_dir: str | Path, pass_rat
     rows = [",".join(columns)] + [",".join(str(r[c]) for c in columns) for r in results]
     (out_dir / "terrain_eval.csv").write_text("\n".join(rows) + "\n")
     (out_dir / "terrain_eval.md").write_text(tables + "\n")
-    title = f"{Path(meta['checkpoint']).name} (iteration {meta['iteration']}): {meta['speed']} m/s, {meta['episode_s']} s"
+    title = (f"{Path(meta['checkpoint']).name} (iteration {meta['iteration']}): {meta['speed']} m/s, "
+             f"{meta['episode_s']} s")
     plot_heatmaps(results, out_dir / "terrain_eval.png", title)
     return tables
 

@@ -76,7 +76,7 @@ def test_placed_envs_start_and_respawn_on_their_tile(rough_env):
     assert torch.equal(curriculum.levels, levels) and torch.equal(curriculum.cols, cols)  # the curriculum is off
 
 
-def test_tile_exits_count_only_the_first_episode(rough_env, small_terrain):
+def test_tile_exits_count_only_the_first_episode(rough_env):
     env = rough_env
     assignment = assign_cells(env.terrain, ["rough", "stairs_up"], [1], env.num_envs, "cpu")
     env.place_on_tiles(assignment.levels, assignment.cols)
