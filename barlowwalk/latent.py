@@ -57,23 +57,21 @@ def collect_latents(env, policy, assignment, num_steps: int, stride: int = 5) ->
     origins = curriculum.origins[assignment.levels, assignment.cols, 0:2]  # [N, 2]
     platform = curriculum.platform_radius[assignment.levels, assignment.cols]  # [N]
     half_tile = curriculum.tile_size / 2
-    envs = torch.arange(env.num_envs, device=env.device)
-    kept_z, kept_env = [], []
+    all_z, keep = [], []  # every env's z at every sampled step; selected at the end (no host sync per step)
     if hasattr(policy, "reset"):
         policy.reset()
     obs = env.get_observations()
     for t in range(num_steps):
         if t % stride == 0:
             offset = (env.sim.qpos[:, 0:2] - origins).abs().amax(dim=1)
-            on_terrain = (offset > platform) & (offset < half_tile)
-            z = policy.encode(policy.get_history(obs))
-            kept_z.append(z[on_terrain])
-            kept_env.append(envs[on_terrain])
+            keep.append((offset > platform) & (offset < half_tile))
+            all_z.append(policy.encode(policy.get_history(obs)))
         obs, _, dones, _ = env.step(policy(obs))
         if hasattr(policy, "reset"):
             policy.reset(dones)
-    env_ids = torch.cat(kept_env)
-    return {"z": torch.cat(kept_z), "cell": assignment.cell_ids[env_ids], "env": env_ids}
+    mask = torch.stack(keep)  # [T, N]
+    env_ids = torch.arange(env.num_envs, device=env.device).expand_as(mask)[mask]
+    return {"z": torch.stack(all_z)[mask], "cell": assignment.cell_ids[env_ids], "env": env_ids}
 
 
 def balanced_sample(labels: torch.Tensor, per_label: int, generator: torch.Generator) -> torch.Tensor:
