@@ -200,7 +200,7 @@ def run_latent(
     from barlowwalk.terrain_eval import assign_cells, check_grid_size, eval_overrides, terrain_env_cfg
 
     task, _ = terrain_env_cfg(source, task, sets)
-    types = list(types or PAPER_TYPES)
+    types = list(dict.fromkeys(types or PAPER_TYPES))
     if num_envs is None:
         num_envs = ENVS_PER_TYPE["cuda" if device.startswith("cuda") else "cpu"] * len(types)
     check_grid_size(num_envs, types, [level])

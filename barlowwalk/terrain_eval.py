@@ -326,7 +326,7 @@ def run_terrain_eval(
 
     task, env_cfg = terrain_env_cfg(source, task, sets)
     terrain_cfg = env_cfg.terrain
-    types = types or [t for t, p in zip(terrain_cfg.types, terrain_cfg.proportions) if p > 0]
+    types = list(dict.fromkeys(types or [t for t, p in zip(terrain_cfg.types, terrain_cfg.proportions) if p > 0]))
     levels = sorted(set(levels)) if levels else list(range(terrain_cfg.num_levels))
     if num_envs is None:
         num_envs = ENVS_PER_CELL["cuda" if device.startswith("cuda") else "cpu"] * len(types) * len(levels)
