@@ -107,7 +107,7 @@ def test_only_rank_0_writes_one_run_directory(torchrun):
     assert sorted(p.name for p in run_dir.glob("*.pt")) == ["model_0.pt", "model_1.pt"]
     assert len(list(run_dir.glob("events.out.tfevents.*"))) == 1
     assert "Training tron1_flat with barlow on 2 processes (cpu here, gloo)" in proc.stdout
-    assert len(re.findall(r"^\[[12]/2\] reward", proc.stdout, re.MULTILINE)) == 2, "one console line per iteration"
+    assert len(re.findall(r"^\[[01]/1\] reward", proc.stdout, re.MULTILINE)) == 2, "one console line per iteration"
     checkpoint = torch.load(run_dir / "model_1.pt", weights_only=False)
     assert checkpoint["infos"]["config"]["env"]["seed"] == 0, "the run config keeps the configured seed"
     assert_same_state({k: checkpoint[k] for k in ranks[0]["alg"]}, ranks[0]["alg"], "checkpoint")
