@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tron1_env.utils.config import ConfigError, dotted_to_nested, merge
+from tron1_env.utils.config import ConfigError
 
 Overrides = Callable[[Any], dict[str, Any]]
 """``overrides(env_cfg) -> {dotted env key: value}``: env-config changes that may depend on the config itself."""
@@ -93,10 +93,8 @@ def load_policy(
     other_task = task is not None and run_config.task_of(saved) != task
     run = run_config.resolve(
         config=saved, sets=sets, flags={"env.num_envs": num_envs, "env.seed": seed},
-        env_from_task=task if other_task else None,
+        env_from_task=task if other_task else None, env_overrides=overrides,
     )
-    if overrides is not None:
-        run.env = merge(run.env, dotted_to_nested(overrides(run.env)), "env")
     runner = BarlowRunner.build(run, device)
     runner.load(str(path), load_cfg={"actor": True}, map_location=device)
     return LoadedPolicy(runner.env, runner.get_inference_policy(device), run, path, checkpoint.get("iter"))

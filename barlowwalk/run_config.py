@@ -20,6 +20,8 @@ Building a tree (:func:`resolve`): the base is either a saved ``config.yaml`` or
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import copy
 import importlib
 from dataclasses import dataclass, field
@@ -168,13 +170,15 @@ def resolve(
     flags: dict[str, Any] | None = None,
     imports: list[str] | None = None,
     env_from_task: str | None = None,
+    env_overrides: Callable[[Any], dict[str, Any]] | None = None,
 ) -> RunConfig:
     """The run config from a saved ``config`` (or ``task`` + ``algo``), ``--set`` ``sets`` and explicit ``flags``.
 
     ``flags`` are ``--set``-style keys (``{"env.num_envs": 8}``) given by the command's own options; ``None``
     values are ignored. ``task``/``algo`` that contradict a saved ``config`` are an error. ``env_from_task``
     replaces the saved config's task and env config by that task's (with the algo's ``env_overrides``): to play
-    a policy on another task than the one it was trained on.
+    a policy on another task than the one it was trained on. ``env_overrides(env_cfg)`` returns dotted env keys
+    applied last (e.g. an evaluation's), before the values are checked.
     """
     overrides = parse_set(sets or [])  # parse first: a bad --set fails before anything is loaded
     for key, value in (flags or {}).items():
@@ -200,5 +204,7 @@ def resolve(
     if overrides["train"]:
         merged = deep_update(to_dict(run.train), dotted_to_nested(overrides["train"]))
         run.train = parse_train_cfg(merged, "train")
+    if env_overrides is not None:
+        run.env = merge(run.env, dotted_to_nested(env_overrides(run.env)), "env")
     check_run_config(run.to_dict())
     return run

@@ -297,7 +297,9 @@ def terrain_env_cfg(source: str | Path, task: str | None, sets: list[str] | None
         task = "tron1_rough"
     if task == saved["task"]:
         task = None
-    env_cfg = run_config.resolve(config=saved, sets=sets, env_from_task=task).env
+    env_cfg = run_config.resolve(config=saved, sets=sets, env_from_task=task,
+                                 env_overrides=lambda cfg: {"curriculum.terrain.enabled": False}
+                                 if hasattr(cfg, "curriculum") else {}).env
     if env_cfg.terrain.type != "heightfield":
         raise ConfigError(f"the terrain evaluation needs a heightfield terrain; this env config has "
                           f"'terrain.type: {env_cfg.terrain.type}' (pass --task tron1_rough).")

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-TRAINED_FLAT = REPO / "resources" / "policies" / "tron1_flat_barlow_801.pt"
+TRAINED_FLAT = REPO / "resources" / "policies" / "tron1_flat_barlow.pt"
 """BarlowWalk on tron1_flat, 801 iterations on an H100 (walks at 0.5 m/s on flat ground without falling)."""
 
 SMALL_TERRAIN = {

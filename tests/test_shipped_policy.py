@@ -54,7 +54,7 @@ def test_shipped_policy_walks(played):
     runner, _ = played
     env = runner.env
     metrics = evaluate(env, runner.get_inference_policy("cpu"), round(10.0 / env.dt), COMMAND)
-    assert metrics["falls"] == 0 and metrics["episode_length"] == 1.0, metrics
+    assert metrics["falls"] == 0 and metrics["episode_length_steps"] == metrics["num_steps"], metrics
     assert metrics["lin_vel_error"] < 0.2 and metrics["yaw_rate_error"] < 0.3, metrics
     assert metrics["distance"] > 0.8 * 10.0 * COMMAND[0], metrics  # it walks forward, not only in place
 
