@@ -124,8 +124,58 @@ def test_envs_spread_over_columns_and_spawn_on_their_tile(env):
         assert corner[2] == pytest.approx(float(origins[i, 2]) + env.cfg.robot.spawn_clearance, abs=1e-5)
 
 
-def test_terrain_curriculum_moves_robots_by_the_rule(env):
+def test_terrain_curriculum_moves_robots_by_their_commanded_distance(env):
+    curriculum, cfg = env.terrain_curriculum, env.cfg.curriculum.terrain
+    assert cfg.rule == "commanded_distance" and env.cfg.terrain.tile_size / 2 == 2.0 == cfg.min_distance
+    reset_all(env)
+    # env: (start level, displacement from the start, commanded displacement, timed out (else fell), in the mask)
+    cases = {
+        0: (1, [2.0, 0.3], [2.4, 0.0], True, True),  # walked 0.83 of 2.4 m along it: up
+        1: (1, [1.5, 0.0], [2.4, 0.0], True, True),  # 0.63 of it: between the fractions, stays
+        2: (1, [0.8, 1.5], [2.4, 0.0], True, True),  # 0.33 along it (the sideways 1.5 m does not count): down
+        3: (1, [1.9, 0.0], [2.4, 0.0], False, True),  # fell: down
+        4: (1, [0.0, 2.2], [0.0, 2.4], False, True),  # fell, but past the tile edge along its command first: up
+        5: (1, [0.0, 0.0], [0.0, 1.0], True, True),  # 1 m commanded < min_distance: says nothing, stays
+        6: (2, [0.0, 0.0], [2.4, 0.0], False, True),  # fell on a higher level: down
+        7: (1, [2.0, 0.3], [2.4, 0.0], True, False),  # not resetting: untouched
+    }
+    for i, (level, *_rest) in cases.items():
+        curriculum.levels[i] = level
+    env.env_origins.copy_(curriculum.env_origins())
+    for i, (_, displacement, commanded, timed_out, _) in cases.items():
+        env.sim.qpos[i, 0:2] = curriculum.start_xy[i] + torch.tensor(displacement)
+        curriculum.commanded_xy[i] = torch.tensor(commanded)
+        env.time_out_buf[i] = timed_out
+    env.episode_length_buf[:] = 100
+    mask = torch.zeros(N, dtype=torch.bool)
+    mask[[i for i, case in cases.items() if case[4]]] = True
+    env._reset(mask)
+    assert curriculum.levels[:8].tolist() == [2, 1, 0, 0, 2, 1, 1, 1]
+    torch.testing.assert_close(env.env_origins, curriculum.env_origins())
+    # The new episodes start where they spawned, with nothing commanded yet; the others keep theirs.
+    torch.testing.assert_close(curriculum.start_xy[mask], env.sim.qpos[mask, 0:2])
+    assert (curriculum.commanded_xy[mask] == 0).all() and (curriculum.commanded_xy[7] != 0).any()
+    env.time_out_buf[:] = False
+    reset_all(env)
+
+
+def test_commanded_displacement_integrates_the_command_at_the_robots_heading(env):
+    reset_all(env)
+    curriculum = env.terrain_curriculum
+    env.commands[:] = torch.tensor([0.6, -0.2, 0.3])
+    yaw = torch.atan2(2 * (env.sim.qpos[:, 3] * env.sim.qpos[:, 6]), 1 - 2 * env.sim.qpos[:, 6].square())
+    env.step(torch.zeros(N, env.num_actions))
+    expected = env.dt * torch.stack([0.6 * torch.cos(yaw) + 0.2 * torch.sin(yaw),
+                                     0.6 * torch.sin(yaw) - 0.2 * torch.cos(yaw)], dim=1)
+    ran = env.episode_length_buf == 1  # not reset by this step
+    assert ran.sum() >= N - 2
+    torch.testing.assert_close(curriculum.commanded_xy[ran], expected[ran], atol=1e-6, rtol=1e-5)
+    reset_all(env)
+
+
+def test_terrain_curriculum_legged_gym_rule(env):
     curriculum, half_tile = env.terrain_curriculum, env.cfg.terrain.tile_size / 2
+    curriculum.cfg.rule = "legged_gym"
     reset_all(env)
     # env: (start level, distance walked from the tile centre, commanded speed, in the reset mask)
     cases = {
@@ -163,6 +213,7 @@ def test_terrain_curriculum_moves_robots_by_the_rule(env):
     for name in TYPES:
         of_type = curriculum.levels[torch.as_tensor(env.terrain.col_type_ids)[curriculum.cols] == TYPES.index(name)]
         assert log[f"Curriculum/terrain_level/{name}"] == pytest.approx(of_type.float().mean().item())
+    curriculum.cfg.rule = "commanded_distance"
     reset_all(env)
 
 

@@ -18,6 +18,7 @@ from tron1_env.terrain import (
     Terrain,
     TerrainCfg,
     assign_tiles,
+    commanded_distance_moves,
     curriculum_moves,
     register_terrain_type,
     spawn_positions,
@@ -400,6 +401,14 @@ def test_curriculum_helpers(terrain):
 
     up, down = curriculum_moves(torch.tensor([2.5, 0.2, 1.0]), torch.tensor([1.0, 1.0, 0.05]), 20.0, 4.0)
     assert up.tolist() == [True, False, False] and down.tolist() == [False, True, False]
+
+    # displacement, commanded displacement, fell -> up / down (8 m tiles, min 2 m, up 0.8, down 0.5)
+    displacement = torch.tensor([[2.5, 0.0], [1.8, 0.0], [0.5, 3.0], [2.9, 0.0], [4.5, 0.0], [0.0, 0.0], [float("nan"), 0]])
+    commanded = torch.tensor([[3.0, 0.0], [3.0, 0.0], [3.0, 0.0], [3.0, 0.0], [9.0, 0.0], [1.5, 0.0], [3.0, 0.0]])
+    fell = torch.tensor([False, False, False, True, True, False, True])
+    up, down = commanded_distance_moves(displacement, commanded, fell, 8.0, 2.0, 0.8, 0.5)
+    assert up.tolist() == [True, False, False, False, True, False, False]
+    assert down.tolist() == [False, False, True, True, False, False, False]
 
     new = update_levels(torch.tensor([0, 0, 2, 3]), torch.tensor([0, 0, 1, 1]).bool(),
                         torch.tensor([1, 0, 0, 0]).bool(), 4, generator=g)

@@ -3,10 +3,16 @@
 Both keep their state in device tensors and are updated with masks, so they add no host synchronisation to a
 step. The rules (docs/domain_randomization.md):
 
-- Terrain: when an episode ends, a robot that walked farther than half a tile from its tile's centre moves
-  up a level; one that covered less than half of what its command asked for (``|v_cmd| * T / 2``) moves
-  down (not below 0); one that moves up from the top level restarts at a random level. Its column (terrain
-  type) never changes. The rule itself is :func:`tron1_env.terrain.curriculum_moves` / ``update_levels``.
+- Terrain (``rule: commanded_distance``, the default): when an episode ends, the robot's displacement from its
+  spawn point is compared with the displacement its commands asked for (the commanded body velocity integrated
+  with the robot's own heading). It moves up a level if it walked past the tile edge, or if it timed out having
+  walked at least ``up_fraction`` of at least ``min_distance`` commanded; down if it fell, or walked less than
+  ``down_fraction`` of at least ``min_distance`` commanded (:func:`tron1_env.terrain.commanded_distance_moves`).
+  ``rule: legged_gym`` is legged_gym's: up past the tile edge (measured from the tile centre), down below
+  ``|v_cmd| * T / 2`` of the last command (:func:`tron1_env.terrain.curriculum_moves`); with commands resampled
+  every 5 s in new directions a perfect tracker is demoted in half of its episodes (docs/rough_curriculum.md).
+  Levels never go below 0; one that moves up from the top level restarts at a random level (``update_levels``).
+  A robot's column (terrain type) never changes.
 - Commands: every ``update_interval_s``, if the mean tracking reward of the envs' last finished episodes
   exceeds ``threshold`` of its maximum, the command range widens by ``step`` on both sides, up to the limits
   (vx and vy follow ``tracking_lin_vel``, the yaw rate ``tracking_ang_vel``).
@@ -15,11 +21,19 @@ step. The rules (docs/domain_randomization.md):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import torch
 
 from tron1_env.config import CommandsCfg
-from tron1_env.terrain import Terrain, assign_tiles, curriculum_moves, spawn_positions, update_levels
+from tron1_env.terrain import (
+    Terrain,
+    assign_tiles,
+    commanded_distance_moves,
+    curriculum_moves,
+    spawn_positions,
+    update_levels,
+)
 from tron1_env.utils.config import ConfigError
 
 
@@ -33,6 +47,22 @@ class TerrainCurriculumCfg:
     """Robots spawn uniformly within +-this (m) of their tile's centre, limited to the tile's flat platform."""
     spawn_margin: float = 0.3
     """Half size of the robot's footprint (m): the spawn range stays this far inside the platform."""
+    rule: Literal["commanded_distance", "legged_gym"] = "commanded_distance"
+    """How a finished episode moves its robot (module docstring)."""
+    min_distance: float = 2.0
+    """commanded_distance: episodes that commanded a displacement shorter than this (m) move only by a fall (down)
+    or by walking past the tile edge (up); 2 m leaves the 3 m spawn platform."""
+    up_fraction: float = 0.8
+    """commanded_distance: share of the commanded displacement a timed-out episode must walk to move up."""
+    down_fraction: float = 0.5
+    """commanded_distance: an episode that walks less than this share of it moves down."""
+
+    def __post_init__(self) -> None:
+        if self.rule not in ("commanded_distance", "legged_gym"):
+            raise ConfigError(f"'curriculum.terrain.rule' must be 'commanded_distance' or 'legged_gym', got {self.rule!r}.")
+        if not 0.0 <= self.down_fraction <= self.up_fraction:
+            raise ConfigError("'curriculum.terrain.down_fraction' and 'up_fraction' need 0 <= down_fraction <= "
+                              f"up_fraction, got {self.down_fraction} and {self.up_fraction}.")
 
 
 @dataclass
@@ -67,6 +97,8 @@ class TerrainCurriculum:
 
     Attributes:
         levels, cols: [N] int64 tile of each env.
+        start_xy: [N, 2] where each env's episode started (world xy).
+        commanded_xy: [N, 2] the displacement its commands asked for so far in the episode (:meth:`accumulate`).
         origins: [num_levels, num_cols, 3] tile centres (x, y, ground height).
         type_names: terrain types that have envs, in ``terrain.cfg.types`` order.
     """
@@ -89,6 +121,8 @@ class TerrainCurriculum:
         self.platform_radius = torch.as_tensor(terrain.platform_radius, device=device)
         max_init = cfg.max_init_level if cfg.enabled else self.num_levels - 1
         self.levels, self.cols = assign_tiles(num_envs, self.num_levels, num_cols, max_init, device, generator)
+        self.start_xy = torch.zeros(num_envs, 2, device=device)
+        self.commanded_xy = torch.zeros(num_envs, 2, device=device)
         env_types = torch.as_tensor(terrain.col_type_ids, device=device)[self.cols]  # [N]
         counts = torch.bincount(env_types, minlength=len(terrain.cfg.types)).cpu()  # once, at construction
         present = [k for k in range(len(terrain.cfg.types)) if counts[k] > 0]
@@ -109,14 +143,33 @@ class TerrainCurriculum:
         )
         return points[:, :2]
 
-    def update(self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor) -> None:
+    def begin(self, mask: torch.Tensor, base_xy: torch.Tensor) -> None:
+        """The envs in ``mask`` [N] start an episode at ``base_xy`` [N, 2]: nothing commanded yet."""
+        self.start_xy.copy_(torch.where(mask.unsqueeze(1), base_xy, self.start_xy))
+        self.commanded_xy.masked_fill_(mask.unsqueeze(1), 0.0)
+
+    def accumulate(self, base_yaw: torch.Tensor, command_xy: torch.Tensor, dt: float) -> None:
+        """One policy step of ``dt`` s under the body-frame planar commands ``command_xy`` [N, 2] at heading
+        ``base_yaw`` [N] (rad): add the world-frame displacement a perfect tracker would make."""
+        cos, sin = torch.cos(base_yaw), torch.sin(base_yaw)
+        vx, vy = command_xy.unbind(1)
+        self.commanded_xy += dt * torch.stack([cos * vx - sin * vy, sin * vx + cos * vy], dim=1)
+
+    def update(self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, fell: torch.Tensor) -> None:
         """Move the envs in ``mask`` [N] (whose episodes just ended) by the rule; ``base_xy`` [N, 2] is where
-        they ended, ``command_xy`` [N, 2] their episode's planar velocity command. A non-finite position
-        (a blown-up env) moves neither way."""
+        they ended, ``command_xy`` [N, 2] their last planar velocity command (the legged_gym rule reads it),
+        ``fell`` [N] whether the episode ended in a fall. A non-finite position (a blown-up env) moves neither way."""
         if not self.cfg.enabled:
             return
-        distance = (base_xy - self.env_origins()[:, :2]).norm(dim=1)
-        up, down = curriculum_moves(distance, command_xy.norm(dim=1), self.episode_length_s, self.tile_size)
+        cfg = self.cfg
+        if cfg.rule == "legged_gym":
+            distance = (base_xy - self.env_origins()[:, :2]).norm(dim=1)
+            up, down = curriculum_moves(distance, command_xy.norm(dim=1), self.episode_length_s, self.tile_size)
+        else:
+            up, down = commanded_distance_moves(
+                base_xy - self.start_xy, self.commanded_xy, fell, self.tile_size, cfg.min_distance,
+                cfg.up_fraction, cfg.down_fraction,
+            )
         levels = update_levels(self.levels, up & mask, down & mask, self.num_levels, self.generator)
         self.levels.copy_(levels)
 

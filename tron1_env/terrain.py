@@ -59,6 +59,7 @@ __all__ = [
     "tile_grid",
     "assign_tiles",
     "curriculum_moves",
+    "commanded_distance_moves",
     "update_levels",
     "spawn_positions",
 ]
@@ -550,6 +551,35 @@ def curriculum_moves(
     """
     up = distance > tile_size / 2
     down = (distance < command_speed.abs() * episode_length_s * 0.5) & ~up
+    return up, down
+
+
+def commanded_distance_moves(
+    displacement: torch.Tensor,
+    commanded: torch.Tensor,
+    fell: torch.Tensor,
+    tile_size: float,
+    min_distance: float = 2.0,
+    up_fraction: float = 0.8,
+    down_fraction: float = 0.5,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The rule measured against the episode's own commands, at the end of an episode.
+
+    ``displacement`` [N, 2] is where the robot ended minus where it started (xy, m); ``commanded`` [N, 2] is where
+    a perfect tracker would have ended, the commanded body velocity integrated in the world frame with the robot's
+    own heading (``sum of R(yaw_t) v_cmd_t dt``); ``fell`` [N] marks episodes that ended in a fall. The progress is
+    the displacement along the commanded one. Up: progress past the tile edge (legged_gym's rule), or a time-out
+    after at least ``min_distance`` commanded with at least ``up_fraction`` of it walked. Down: a fall, or less than
+    ``down_fraction`` of at least ``min_distance`` commanded walked. Otherwise the robot stays: episodes that asked
+    for less than ``min_distance`` (standing, turning on the spot) say nothing about the terrain.
+    Non-finite inputs (a blown-up env) move neither way.
+    """
+    expected = commanded.norm(dim=1)
+    progress = (displacement * commanded).sum(dim=1) / expected.clamp(min=1e-6)
+    finite = torch.isfinite(progress)
+    judged = expected >= min_distance
+    up = finite & ((progress > tile_size / 2) | (~fell & judged & (progress >= up_fraction * expected)))
+    down = finite & ~up & (fell | (judged & (progress < down_fraction * expected)))
     return up, down
 
 

@@ -18,6 +18,7 @@ from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, PushCfg, Push
 from tron1_env.legged_robot import LeggedRobot
 from tron1_env.terrain import TerrainCfg
 from tron1_env.utils.config import ConfigError
+from tron1_env.utils.math import quat_yaw
 
 
 @dataclass
@@ -76,19 +77,25 @@ class LeggedRobotRough(LeggedRobot):
         self.common_step_counter += 1
         if self.pusher is not None:
             self.pusher.push(self.sim.qvel, self.episode_length_buf)
+        if self.terrain_curriculum is not None:
+            self.terrain_curriculum.accumulate(quat_yaw(self.sim.qpos[:, 3:7]), self.commands[:, 0:2], self.dt)
 
     def _before_reset(self, mask: torch.Tensor) -> None:
         """Curricula judge the episodes that end (only envs that ran: not the construction-time reset)."""
         if self.terrain_curriculum is not None:
             ended = mask & (self.episode_length_buf > 0)
-            self.terrain_curriculum.update(ended, self.sim.qpos[:, 0:2], self.commands[:, 0:2])
+            fell = mask & ~self.time_out_buf
+            self.terrain_curriculum.update(ended, self.sim.qpos[:, 0:2], self.commands[:, 0:2], fell)
             self.env_origins.copy_(self.terrain_curriculum.env_origins())
         counter = self.common_step_counter
         if self.command_curriculum is not None and counter > 0 and counter % self.command_curriculum_interval == 0:
             self.command_curriculum.update(self._tracking_fraction())
 
     def _after_reset(self, mask: torch.Tensor) -> None:
-        """New physical parameters for the new episodes (gains for every env: unchanged rows stay)."""
+        """The terrain curriculum's start points, and new physical parameters for the new episodes (gains for every
+        env: unchanged rows stay)."""
+        if self.terrain_curriculum is not None:
+            self.terrain_curriculum.begin(mask, self.sim.qpos[:, 0:2])
         randomizer = self.domain_rand
         if not randomizer.active:
             return
