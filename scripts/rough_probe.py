@@ -70,6 +70,45 @@ def probe(env, policy, num_steps: int, level: int) -> dict:
     return {"fell": fell, "length_s": length * env.dt, "distance": (end - start).norm(dim=1), "causes": causes}
 
 
+def climb(env, policy, num_steps: int, level: int, report_every: int) -> list[dict]:
+    """Run ``policy`` with the terrain curriculum on (the task's own commands) from ``level`` for every env; every
+    ``report_every`` steps: the mean level per terrain type and the level changes so far (up, down)."""
+    n, dev = env.num_envs, env.device
+    curriculum = env.terrain_curriculum
+    curriculum.levels.fill_(level)
+    env.env_origins.copy_(curriculum.env_origins())
+    everyone = torch.ones(n, dtype=torch.bool, device=dev)
+    env._reset(everyone)
+    env.obs = env._compute_observations(everyone)
+    types = torch.as_tensor(env.terrain.col_type_ids, device=dev)[curriculum.cols]
+    ups = downs = falls = episodes = 0
+    rows = []
+    if hasattr(policy, "reset"):
+        policy.reset()
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for step in range(1, num_steps + 1):
+            before = curriculum.levels.clone()
+            obs, _, dones, extras = env.step(policy(obs))
+            if hasattr(policy, "reset"):
+                policy.reset(dones)
+            change = curriculum.levels - before
+            ups += int((change > 0).sum())
+            downs += int((change < 0).sum())
+            falls += int((dones.bool() & ~extras["time_outs"].bool()).sum())
+            episodes += int(dones.sum())
+            if step % report_every == 0:
+                levels = curriculum.levels.float()
+                row = {"step": step, "mean_level": float(levels.mean()), "ups": ups, "downs": downs,
+                       "falls": falls, "episodes": episodes}
+                for k, name in enumerate(env.terrain.cfg.types):
+                    if (types == k).any():
+                        row[name] = float(levels[types == k].mean())
+                rows.append(row)
+                print("   ", row, flush=True)
+    return rows
+
+
 def summarize(result: dict, groups: dict[str, torch.Tensor]) -> dict[str, dict]:
     """Means per group (``name -> [N] bool mask``): fall fraction, episode length, distance, cause shares of falls."""
     out = {}
@@ -99,6 +138,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--level", type=int, default=0, help="terrain level of every env (default 0)")
     parser.add_argument("--label", default="", help="name of this run in the table and the JSON line")
     parser.add_argument("--out", help="append the results as one JSON line to this file")
+    parser.add_argument("--climb", type=int, metavar="EPISODES", help="instead: run this many episode lengths with "
+                        "the terrain curriculum on and the task's own commands, and report the levels")
     args = parser.parse_args(argv)
     args.task = args.task or "tron1_rough"
     with cli.exit_on_config_error():
@@ -106,12 +147,30 @@ def main(argv: list[str] | None = None) -> None:
         cli.configure_cpu_threads(device)
         path, run_dir = locate_checkpoint(args)
         checkpoint = read_checkpoint(path)
-        run = play_config(args, checkpoint, run_dir)
+        if args.climb:
+            from barlowwalk import run_config
+            from barlowwalk.checkpoint import saved_run_config
+
+            run = run_config.resolve(config=saved_run_config(checkpoint), sets=args.set, env_from_task=args.task,
+                                     flags={"env.num_envs": args.num_envs or 60, "env.seed": args.seed})
+        else:
+            run = play_config(args, checkpoint, run_dir)
         runner = BarlowRunner.build(run, device)
         runner.load(str(path), load_cfg={"actor": True}, map_location=device)
     env, policy = runner.env, runner.get_inference_policy(device)
     num_steps = args.num_steps or int(env.max_episode_length)
     t0 = time.perf_counter()
+    if args.climb:
+        print(f"{args.label or '-'}: climbing from level {args.level}, rule {env.cfg.curriculum.terrain.rule}, "
+              f"{env.num_envs} envs, sets {args.set}", flush=True)
+        rows = climb(env, policy, args.climb * int(env.max_episode_length), args.level, int(env.max_episode_length) // 2)
+        print(f"  {time.perf_counter() - t0:.0f} s")
+        if args.out:
+            record = {"label": args.label, "policy": path.name, "climb_from": args.level, "sets": args.set,
+                      "num_envs": env.num_envs, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "rows": rows}
+            with open(args.out, "a") as f:
+                f.write(json.dumps(record) + "\n")
+        return
     result = probe(env, policy, num_steps, args.level)
     groups = {"all": torch.ones(env.num_envs, dtype=torch.bool, device=env.device)}
     if env.terrain_curriculum is not None:
