@@ -24,6 +24,8 @@ curriculum:
     enabled: true
     max_init_level: 5
     spawn_xy_range: 1.0
+    rule: commanded_distance # judged against the episode's own commands (docs/rough_curriculum.md);
+                             # legged_gym's rule demotes a perfect tracker of these commands in half its episodes
   commands:
     enabled: true
     lin_vel_x: [-0.8, 1.0]   # the widest ranges (those of tron1_flat)
