@@ -40,7 +40,8 @@ domain_rand:                 # Table V; a range set to null switches that quanti
   payload_mass: [-1.0, 3.0]
   base_com_offset: [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
   friction: [0.2, 1.25]
-  restitution: [0.0, 1.0]
+  restitution: [0.0, 0.5]    # Table V's [0, 1] is the foot's in PhysX, which averages it with the ground's 0 (and
+                             # ignores it below 0.5 m/s); MuJoCo applies it to every touchdown: docs/rough_curriculum.md
   kp_scale: [0.9, 1.1]
   kd_scale: [0.9, 1.1]
   motor_strength: [0.8, 1.2]
