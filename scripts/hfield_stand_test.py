@@ -4,61 +4,20 @@ Zero actions with the PD gains x4 (kp) / x2 (kd), so that the robot stands; no j
 domain randomization, pushes or noise. After 0.5 s to settle it measures over 2 s: falls, the largest xy motion of a
 sole centre (slip) and of the base, on three grounds: a plane, level-0 slope tiles (flat, built as box geoms), and
 rough tiles whose noise is +-0.5 mm unquantized (heightfields; the spawn platform itself is exactly flat).
-``--soles spheres`` replaces each sole box by four spheres of radius 1 cm at its bottom corners (same sole height),
-through a temporary MJCF and a subclass that places sphere soles at reset. docs/rough_curriculum.md, rows S.
+``--soles spheres`` uses ``scripts/sphere_soles.py``: each sole box replaced by four spheres of radius 1 cm at its
+bottom corners (same sole height). docs/rough_curriculum.md, rows S.
 """
 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
-import tempfile
-from pathlib import Path
 
 import torch
 
 sys.path.insert(0, ".")
 import tron1_env  # noqa: E402
-from tron1_env.legged_robot import REPO_ROOT  # noqa: E402
 from tron1_env.tasks.rough import LeggedRobotRough  # noqa: E402
-
-FOOT_GEOM = re.compile(r'<geom name="(foot_[LR])" class="foot" pos="([-\d.]+) 0 ([-\d.]+)" size="([\d.]+) ([\d.]+) ([\d.]+)"/>')
-RADIUS = 0.01
-
-
-class SphereSoles(LeggedRobotRough):
-    """tron1_rough whose reset places sphere soles (the base class needs boxes)."""
-
-    def _sole_corners(self, mjm):
-        geoms = [g for g in range(mjm.ngeom)
-                 if mjm.geom_bodyid[g] in self.foot_bodies.tolist() and mjm.geom_contype[g] | mjm.geom_conaffinity[g]]
-        self.sole_radius = torch.tensor(mjm.geom_size[geoms, 0], dtype=torch.float, device=self.device)
-        return torch.tensor(geoms, device=self.device), torch.zeros(len(geoms), 1, 3, device=self.device)
-
-    def _lowest_sole_clearance(self) -> torch.Tensor:
-        centres = self.sim.geom_xpos[:, self.sole_geoms]  # [N, G, 3]
-        return (centres[..., 2] - self.sole_radius - self.ground.sample(centres[..., :2])).amin(dim=1)
-
-
-def sphere_sole_mjcf() -> Path:
-    """The robot's MJCF with each sole box replaced by four spheres at its bottom corners."""
-    xml = (REPO_ROOT / "resources/robots/tron1/tron1.xml").read_text()
-
-    def spheres(m: re.Match) -> str:
-        name, x, z, sx, sy, sz = m.group(1), *map(float, m.groups()[1:])
-        r = min(RADIUS, sy)
-        corners = [(x + a * (sx - r), b * (sy - r)) for a in (1, -1) for b in (1, -1)]
-        return "".join(f'<geom name="{name}_{k}" class="foot" type="sphere" pos="{px:.4f} {py:.4f} {z - sz + r:.4f}" '
-                       f'size="{r}"/>' for k, (px, py) in enumerate(corners))
-
-    xml, count = FOOT_GEOM.subn(spheres, xml)
-    if count != 2:
-        raise SystemExit(f"expected two sole boxes in tron1.xml, found {count}")
-    path = Path(tempfile.mkdtemp()) / "tron1_sphere_soles.xml"
-    path.write_text(xml)
-    return path
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -74,11 +33,11 @@ def main() -> None:
         "robot.kp": [k * 4 for k in [100.0, 100.0, 150.0, 45.0] * 2],
         "robot.kd": [k * 2 for k in [1.5, 1.5, 1.5, 0.8] * 2],
     }
-    env_class = LeggedRobotRough
+    task, env_class = "tron1_rough", LeggedRobotRough
     if args.soles == "spheres":
-        env_class = SphereSoles
-        base["robot.mjcf"] = str(sphere_sole_mjcf())
-        base["domain_rand.foot_geoms"] = [f"foot_{side}_{k}" for side in "LR" for k in range(4)]
+        from scripts.sphere_soles import SphereSoles
+
+        task, env_class = "tron1_rough_sphere_soles", SphereSoles
     tiles = {"terrain.num_levels": 2, "terrain.num_cols": 12, "curriculum.terrain.max_init_level": 0}
     grounds = {
         "plane": {"terrain.type": "plane"},
@@ -89,7 +48,7 @@ def main() -> None:
         },
     }
     for name, ground in grounds.items():
-        env = env_class(tron1_env.load_cfg("tron1_rough", {**base, **ground}), device="cpu")
+        env = env_class(tron1_env.load_cfg(task, {**base, **ground}), device="cpu")
         zero = torch.zeros(env.num_envs, env.num_actions)
         for _ in range(26):
             env.step(zero)
