@@ -1,4 +1,6 @@
-"""How the terrain-curriculum rules judge a kinematic tracker of the velocity commands: ``python scripts/curriculum_montecarlo.py``.
+"""How the terrain-curriculum rules judge a kinematic tracker of the commands.
+
+``python scripts/curriculum_montecarlo.py``.
 
 No physics: a tracker walks ``k`` times its commanded body velocity and turns at exactly the commanded yaw rate
 (or, with heading commands, legged_gym's ``0.5 * heading error`` clipped to 1 rad/s) for one 20 s episode, under the
@@ -36,7 +38,8 @@ def episodes(ranges, resample_s=5.0, heading=False, k=1.0, n=20000, seed=0) -> d
             cmd[:, :2] *= cmd[:, :2].norm(dim=1, keepdim=True) >= 0.1
             cmd[torch.rand(n, generator=g) < 0.1] = 0.0
             target = uniform(-math.pi, math.pi)
-        rate = (0.5 * torch.atan2(torch.sin(target - yaw), torch.cos(target - yaw))).clamp(-1, 1) if heading else cmd[:, 2]
+        error = torch.atan2(torch.sin(target - yaw), torch.cos(target - yaw))
+        rate = (0.5 * error).clamp(-1, 1) if heading else cmd[:, 2]
         c, s = torch.cos(yaw), torch.sin(yaw)
         world = torch.stack([c * cmd[:, 0] - s * cmd[:, 1], s * cmd[:, 0] + c * cmd[:, 1]], dim=1)
         commanded += DT * world

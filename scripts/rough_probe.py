@@ -20,17 +20,29 @@ import time
 import torch
 
 
+def start_all_on(env, level: int) -> None:
+    """Reset every env onto ``level`` of its column (a plane has no levels)."""
+    if env.terrain_curriculum is not None:
+        env.terrain_curriculum.levels.fill_(level)
+        env.env_origins.copy_(env.terrain_curriculum.env_origins())
+    everyone = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+    env._reset(everyone)
+    env.obs = env._compute_observations(everyone)
+
+
+def append_record(path: str | None, record: dict) -> None:
+    """Append ``record`` with the date as one JSON line to ``path`` (nothing if None)."""
+    if path:
+        with open(path, "a") as f:
+            f.write(json.dumps({**record, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}) + "\n")
+
+
 def probe(env, policy, num_steps: int, level: int) -> dict:
     """Run ``policy`` for ``num_steps`` from a fresh reset of every env on ``level``; per-env first-episode results."""
     n, dev = env.num_envs, env.device
-    curriculum = env.terrain_curriculum
-    if curriculum is not None:
-        curriculum.cfg.enabled = False  # frozen: update() is a no-op
-        curriculum.levels.fill_(level)
-        env.env_origins.copy_(curriculum.env_origins())
-    everyone = torch.ones(n, dtype=torch.bool, device=dev)
-    env._reset(everyone)
-    env.obs = env._compute_observations(everyone)
+    if env.terrain_curriculum is not None:
+        env.terrain_curriculum.cfg.enabled = False  # frozen: update() is a no-op
+    start_all_on(env, level)
 
     term, sensors = env.cfg.termination, env.cfg.robot.termination_contact_sensors
     causes = {name: torch.zeros(n, dtype=torch.bool, device=dev) for name in [*sensors, "tilt", "low", "blowup"]}
@@ -73,13 +85,8 @@ def probe(env, policy, num_steps: int, level: int) -> dict:
 def climb(env, policy, num_steps: int, level: int, report_every: int) -> list[dict]:
     """Run ``policy`` with the terrain curriculum on (the task's own commands) from ``level`` for every env; every
     ``report_every`` steps: the mean level per terrain type and the level changes so far (up, down)."""
-    n, dev = env.num_envs, env.device
-    curriculum = env.terrain_curriculum
-    curriculum.levels.fill_(level)
-    env.env_origins.copy_(curriculum.env_origins())
-    everyone = torch.ones(n, dtype=torch.bool, device=dev)
-    env._reset(everyone)
-    env.obs = env._compute_observations(everyone)
+    dev, curriculum = env.device, env.terrain_curriculum
+    start_all_on(env, level)
     types = torch.as_tensor(env.terrain.col_type_ids, device=dev)[curriculum.cols]
     ups = downs = falls = episodes = 0
     rows = []
@@ -120,7 +127,8 @@ def summarize(result: dict, groups: dict[str, torch.Tensor]) -> dict[str, dict]:
             "fall": float(falls.sum() / mask.sum()),
             "length_s": float(result["length_s"][mask].mean()),
             "distance": float(result["distance"][mask].mean()),
-            "causes": {c: round(float((v & falls).sum()) / k, 3) for c, v in result["causes"].items() if (v & falls).any()},
+            "causes": {c: round(float((v & falls).sum()) / k, 3)
+                       for c, v in result["causes"].items() if (v & falls).any()},
         }
     return out
 
@@ -163,13 +171,11 @@ def main(argv: list[str] | None = None) -> None:
     if args.climb:
         print(f"{args.label or '-'}: climbing from level {args.level}, rule {env.cfg.curriculum.terrain.rule}, "
               f"{env.num_envs} envs, sets {args.set}", flush=True)
-        rows = climb(env, policy, args.climb * int(env.max_episode_length), args.level, int(env.max_episode_length) // 2)
+        episode = int(env.max_episode_length)
+        rows = climb(env, policy, args.climb * episode, args.level, episode // 2)
         print(f"  {time.perf_counter() - t0:.0f} s")
-        if args.out:
-            record = {"label": args.label, "policy": path.name, "climb_from": args.level, "sets": args.set,
-                      "num_envs": env.num_envs, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "rows": rows}
-            with open(args.out, "a") as f:
-                f.write(json.dumps(record) + "\n")
+        append_record(args.out, {"label": args.label, "policy": path.name, "climb_from": args.level, "sets": args.set,
+                                 "num_envs": env.num_envs, "rows": rows})
         return
     result = probe(env, policy, num_steps, args.level)
     groups = {"all": torch.ones(env.num_envs, dtype=torch.bool, device=env.device)}
@@ -182,14 +188,11 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{args.label or '-'}: {path.name}, level {args.level}, command {args.command}, {env.num_envs} envs x "
           f"{num_steps} steps ({num_steps * env.dt:.0f} s), sets {args.set}, {time.perf_counter() - t0:.0f} s")
     for name, row in table.items():
-        print(f"  {name:12s} fall {row['fall']:5.1%}  length {row['length_s']:5.1f} s  distance {row['distance']:5.2f} m"
-              f"  causes {row['causes']}")
-    if args.out:
-        record = {"label": args.label, "policy": path.name, "level": args.level, "command": args.command,
-                  "num_envs": env.num_envs, "num_steps": num_steps, "sets": args.set, "seed": run.env.seed,
-                  "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "results": table}
-        with open(args.out, "a") as f:
-            f.write(json.dumps(record) + "\n")
+        print(f"  {name:12s} fall {row['fall']:5.1%}  length {row['length_s']:5.1f} s  "
+              f"distance {row['distance']:5.2f} m  causes {row['causes']}")
+    append_record(args.out, {"label": args.label, "policy": path.name, "level": args.level, "command": args.command,
+                             "num_envs": env.num_envs, "num_steps": num_steps, "sets": args.set, "seed": run.env.seed,
+                             "results": table})
 
 
 if __name__ == "__main__":

@@ -23,7 +23,9 @@ from tron1_env.legged_robot import REPO_ROOT
 from tron1_env.registry import register
 from tron1_env.tasks.rough import LeggedRobotRough, RoughEnvCfg
 
-FOOT_GEOM = re.compile(r'<geom name="(foot_[LR])" class="foot" pos="([-\d.]+) 0 ([-\d.]+)" size="([\d.]+) ([\d.]+) ([\d.]+)"/>')
+FOOT_GEOM = re.compile(
+    r'<geom name="(foot_[LR])" class="foot" pos="([-\d.]+) 0 ([-\d.]+)" size="([\d.]+) ([\d.]+) ([\d.]+)"/>'
+)
 RADIUS = 0.01
 SPHERE_GEOMS = [f"foot_{side}_{k}" for side in "LR" for k in range(4)]
 

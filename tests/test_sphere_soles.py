@@ -1,6 +1,6 @@
 """The experimental task tron1_rough_sphere_soles (scripts/sphere_soles.py): sphere soles placed on the terrain at
-reset, and a robot that stands still on a heightfield without sliding off them (box soles slide: docs/rough_curriculum.md,
-rows S). Warp's CPU device, 8 envs, 1.5 s of simulation."""
+reset, and a robot that stands still on a heightfield without sliding off them (box soles slide:
+docs/rough_curriculum.md, rows S). Warp's CPU device, 8 envs, 1.5 s of simulation."""
 
 from __future__ import annotations
 

@@ -403,7 +403,8 @@ def test_curriculum_helpers(terrain):
     assert up.tolist() == [True, False, False] and down.tolist() == [False, True, False]
 
     # displacement, commanded displacement, fell -> up / down (8 m tiles, min 2 m, up 0.8, down 0.5)
-    displacement = torch.tensor([[2.5, 0.0], [1.8, 0.0], [0.5, 3.0], [2.9, 0.0], [4.5, 0.0], [0.0, 0.0], [float("nan"), 0]])
+    nan = float("nan")
+    displacement = torch.tensor([[2.5, 0.0], [1.8, 0.0], [0.5, 3.0], [2.9, 0.0], [4.5, 0.0], [0.0, 0.0], [nan, 0.0]])
     commanded = torch.tensor([[3.0, 0.0], [3.0, 0.0], [3.0, 0.0], [3.0, 0.0], [9.0, 0.0], [1.5, 0.0], [3.0, 0.0]])
     fell = torch.tensor([False, False, False, True, True, False, True])
     up, down = commanded_distance_moves(displacement, commanded, fell, 8.0, 2.0, 0.8, 0.5)

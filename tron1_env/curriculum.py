@@ -59,7 +59,8 @@ class TerrainCurriculumCfg:
 
     def __post_init__(self) -> None:
         if self.rule not in ("commanded_distance", "legged_gym"):
-            raise ConfigError(f"'curriculum.terrain.rule' must be 'commanded_distance' or 'legged_gym', got {self.rule!r}.")
+            raise ConfigError("'curriculum.terrain.rule' must be 'commanded_distance' or 'legged_gym', "
+                              f"got {self.rule!r}.")
         if not 0.0 <= self.down_fraction <= self.up_fraction:
             raise ConfigError("'curriculum.terrain.down_fraction' and 'up_fraction' need 0 <= down_fraction <= "
                               f"up_fraction, got {self.down_fraction} and {self.up_fraction}.")
