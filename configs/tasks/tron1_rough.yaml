@@ -24,6 +24,8 @@ curriculum:
     enabled: true
     max_init_level: 5
     spawn_xy_range: 1.0
+    rule: commanded_distance # judged against the episode's own commands (docs/rough_curriculum.md);
+                             # legged_gym's rule demotes a perfect tracker of these commands in half its episodes
   commands:
     enabled: true
     lin_vel_x: [-0.8, 1.0]   # the widest ranges (those of tron1_flat)
@@ -38,7 +40,8 @@ domain_rand:                 # Table V; a range set to null switches that quanti
   payload_mass: [-1.0, 3.0]
   base_com_offset: [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
   friction: [0.2, 1.25]
-  restitution: [0.0, 1.0]
+  restitution: [0.0, 0.5]    # Table V's [0, 1] is the foot's in PhysX, which averages it with the ground's 0 (and
+                             # ignores it below 0.5 m/s); MuJoCo applies it to every touchdown: docs/rough_curriculum.md
   kp_scale: [0.9, 1.1]
   kd_scale: [0.9, 1.1]
   motor_strength: [0.8, 1.2]
