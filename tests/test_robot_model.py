@@ -45,8 +45,8 @@ AXES = {
     "abad_R_Joint": (1, 0, 0), "hip_R_Joint": (0, -1, 0), "knee_R_Joint": (0, 1, 0), "ankle_R_Joint": (0, -1, 0),
 }
 
-GROUND_COLLIDERS = {"base", "thigh_L", "thigh_R", "shank_L", "shank_R", "foot_L", "foot_R"}
-FEET = {"foot_L", "foot_R"}
+FEET = {f"foot_{side}_{k}" for side in "LR" for k in range(4)}  # four sole spheres per foot
+GROUND_COLLIDERS = {"base", "thigh_L", "thigh_R", "shank_L", "shank_R", *FEET}
 
 
 def _expected(body: str):
@@ -83,10 +83,10 @@ def _with_floor() -> mujoco.MjModel:
 
 
 def _foot_corners(model, data, side):
-    gid = model.geom(f"foot_{side}").id
-    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-    rot = data.geom_xmat[gid].reshape(3, 3)
-    return data.geom_xpos[gid] + (signs * model.geom_size[gid]) @ rot.T
+    """[4, 3] lowest points of the foot's four sole spheres (the bottom corners of its sole)."""
+    gids = [model.geom(f"foot_{side}_{k}").id for k in range(4)]
+    assert all(model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE for g in gids)
+    return np.array([data.geom_xpos[g] - [0.0, 0.0, model.geom_size[g][0]] for g in gids])
 
 
 def test_options(model):
@@ -194,7 +194,7 @@ def test_zero_pose_sole_height(model):
         # bottom face flat and exactly 0.060 m below the ankle axis
         ankle_z = data.xanchor[model.joint(f"ankle_{side}_Joint").id][2]
         assert ankle_z - corners[:, 2].min() == pytest.approx(0.060, abs=1e-9)
-        assert np.ptp(np.sort(corners[:, 2])[:4]) < 1e-12
+        assert np.ptp(corners[:, 2]) < 1e-12
 
 
 def test_home_keyframe(model):
@@ -235,7 +235,7 @@ def test_collision_filter(model):
         g = model.geom(name)
         if name in FEET:
             assert g.condim[0] == 3 and g.priority[0] == 1
-            assert g.type[0] == mujoco.mjtGeom.mjGEOM_BOX
+            assert g.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE and g.size[0] == pytest.approx(0.01)
             np.testing.assert_allclose(g.friction, [1.0, 0.005, 0.0001])
         else:
             assert g.condim[0] == 1

@@ -309,7 +309,7 @@ def test_randomized_values_stay_in_range_and_reach_the_model(env):
     torch.testing.assert_close(views["body_mass"], mass)
     ipos = torch.as_tensor(mjm.body_ipos[base]).float() + dr.com_offset
     torch.testing.assert_close(views["body_ipos"][:, base], ipos)
-    torch.testing.assert_close(views["geom_friction"][:, dr.foot_geoms, 0], dr.friction.unsqueeze(1).expand(-1, 2))
+    torch.testing.assert_close(views["geom_friction"][:, dr.foot_geoms, 0], dr.friction.unsqueeze(1).expand(-1, 8))
     zeta = views["geom_solref"][:, dr.foot_geoms, 1]
     assert ((zeta >= cfg.min_dampratio - 1e-6) & (zeta <= 1.0 + 1e-6)).all()
     kp = torch.tensor(env.cfg.robot.kp) * dr.kp_scale * dr.motor_strength

@@ -1,13 +1,14 @@
-"""The experimental task tron1_rough_sphere_soles (scripts/sphere_soles.py): sphere soles placed on the terrain at
-reset, and a robot that stands still on a heightfield without sliding off them (box soles slide:
-docs/rough_curriculum.md, rows S). Warp's CPU device, 8 envs, 1.5 s of simulation."""
+"""The robot's sphere soles: placed on the terrain at reset, and a robot that stands still on a heightfield does not
+slide off them (box soles slide: docs/rough_curriculum.md, rows S; scripts/hfield_stand_test.py --soles box).
+Warp's CPU device, 8 envs, 1.5 s of simulation."""
 
 from __future__ import annotations
 
 import torch
 
 import tron1_env
-from scripts.sphere_soles import SPHERE_GEOMS  # registers tron1_rough_sphere_soles
+
+SPHERE_GEOMS = [f"foot_{side}_{k}" for side in "LR" for k in range(4)]
 
 STAND = {
     "robot.reset_joint_pos_noise": 0.0, "robot.reset_base_vel_noise": 0.0, "domain_rand.enabled": False,
@@ -21,7 +22,7 @@ STAND = {
 
 
 def test_sphere_soles_stand_on_a_heightfield_without_sliding():
-    env = tron1_env.make("tron1_rough_sphere_soles", num_envs=8, device="cpu", **STAND)
+    env = tron1_env.make("tron1_rough", num_envs=8, device="cpu", **STAND)
     names = [env.sim.mjm.geom(int(g)).name for g in env.sole_geoms]
     assert sorted(names) == sorted(SPHERE_GEOMS)
     # At reset the lowest sphere bottom stands spawn_clearance above the ground, in every env.

@@ -62,8 +62,8 @@ class DomainRandCfg:
     """Factor on each joint's PD damping, drawn per joint."""
     motor_strength: list[float] | None = field(default_factory=lambda: [0.8, 1.2])
     """Factor on each joint's motor torque, drawn per joint: scales both Kp and Kd of its position actuator."""
-    foot_geoms: list[str] = field(default_factory=lambda: ["foot_L", "foot_R"])
-    """Geoms whose friction and restitution are randomized."""
+    foot_geoms: list[str] = field(default_factory=lambda: [f"foot_{side}_{k}" for side in "LR" for k in range(4)])
+    """Geoms whose friction and restitution are randomized: the four sole spheres of each foot."""
     mass_resampling: Literal["startup", "reset"] = "startup"
     """When link masses, payload and CoM offset are drawn: once per env at construction (legged_gym's and Isaac
     Lab's convention), or at every reset. ``reset`` recomputes the derived constants (``Simulation.set_const``, a

@@ -72,7 +72,7 @@
       <!-- Feet: priority 1, so their condim and friction win over the ground's; the env
            randomizes friction. Gazebo tags in the URDF use mu 4.0, we keep a plain 1.0. -->
       <default class="foot">
-        <geom type="box" condim="3" priority="1" friction="1.0 0.005 0.0001" rgba="0.27 0.27 0.27 0.5"/>
+        <geom type="sphere" size="0.01" condim="3" priority="1" friction="1.0 0.005 0.0001" rgba="0.27 0.27 0.27 0.5"/>
       </default>
       <!-- Visual only: no contacts, no mass (the bodies' <inertial> is explicit anyway). URDF colours, from
            the materials: rgba 0.5 0.5 0.5 1 is MuJoCo's default, which lets a material's colour show. -->
@@ -153,7 +153,10 @@
                    box [-0.090, 0.110]; y +-0.03 lies between the patch (+-0.016) and the
                    mesh's width (+-0.041); 0.02 thick. -->
               <geom name="ankle_L_vis" class="visual_dark" mesh="ankle_L"/>
-              <geom name="foot_L" class="foot" pos="0.01 0 -0.05" size="0.095 0.03 0.01"/>
+              <geom name="foot_L_0" class="foot" pos="0.095 0.02 -0.05"/>
+              <geom name="foot_L_1" class="foot" pos="0.095 -0.02 -0.05"/>
+              <geom name="foot_L_2" class="foot" pos="-0.075 0.02 -0.05"/>
+              <geom name="foot_L_3" class="foot" pos="-0.075 -0.02 -0.05"/>
             </body>
           </body>
         </body>
@@ -182,7 +185,10 @@
               <inertial pos="10.74e-3 0.61e-3 -33.14e-3" mass="0.62"
                         fullinertia="525.46e-6 1812.05e-6 1973.81e-6 3.51e-6 -51.36e-6 -6.54e-6"/>
               <geom name="ankle_R_vis" class="visual_dark" mesh="ankle_R"/>
-              <geom name="foot_R" class="foot" pos="0.01 0 -0.05" size="0.095 0.03 0.01"/>
+              <geom name="foot_R_0" class="foot" pos="0.095 0.02 -0.05"/>
+              <geom name="foot_R_1" class="foot" pos="0.095 -0.02 -0.05"/>
+              <geom name="foot_R_2" class="foot" pos="-0.075 0.02 -0.05"/>
+              <geom name="foot_R_3" class="foot" pos="-0.075 -0.02 -0.05"/>
             </body>
           </body>
         </body>
