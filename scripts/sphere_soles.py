@@ -5,6 +5,8 @@ MuJoCo Warp's box / heightfield contact lets a standing robot slide off its box 
 model or the env: ``--import scripts.sphere_soles --task tron1_rough_sphere_soles`` (play.py, train.py,
 scripts/rough_probe.py). The spheres (radius 1 cm) sit at the bottom corners of the sole box, so the sole keeps its
 height and footprint; the reset places the lowest sphere ``robot.spawn_clearance`` above the terrain.
+The spheres make about twice the contacts of the boxes (benchmarks/contact_budget.py: 25 contacts and 102 constraint
+rows per world at most, against 12 and 50): train with ``--set env.sim.nconmax=48 --set env.sim.njmax=192``.
 """
 
 from __future__ import annotations
