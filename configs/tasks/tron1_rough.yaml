@@ -9,10 +9,12 @@ terrain:
   type: heightfield          # the grid of tron1_env/terrain.py with its defaults (8 m tiles, 10 x 12)
 
 sim:
-  nconmax: 32                # contacts per world (one pool shared by all worlds); measured max 16 per world
-  njmax: 96                  # constraint rows per world, a strict cap; measured max 66 (random actions, every
-                             # tile: benchmarks/contact_budget.py, docs/domain_randomization.md); an overflow is
-                             # counted in Sim/overflow_worlds and the world is reset
+  nconmax: 48                # contacts per world (one pool shared by all worlds); measured max 25 per world with
+                             # the sphere soles (12 with the old box soles)
+  njmax: 192                 # constraint rows per world, a strict cap; measured max 102 with the sphere soles
+                             # (random actions anywhere on every tile, 120 envs x 150 steps:
+                             # benchmarks/contact_budget.py, docs/rough_curriculum.md); an overflow is counted in
+                             # Sim/overflow_worlds and the world is reset
 
 commands:                    # the starting ranges; the command curriculum widens them
   lin_vel_x: [-0.5, 0.5]
