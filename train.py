@@ -54,6 +54,9 @@ def main(argv: list[str] | None = None) -> None:
         from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
         from barlowwalk.runner import BarlowRunner
 
+        if args.init_from is not None and args.resume:
+            raise ConfigError("--init_from starts a new run from a checkpoint's weights, --resume continues a run:"
+                              " use one of them.")
         device = distributed.rank_device(args.device, cli.resolve_device(args.device))
         cli.configure_cpu_threads(device)
         run_config.import_modules(args.imports)
@@ -78,8 +81,9 @@ def main(argv: list[str] | None = None) -> None:
         )
         validate.check_training(run.to_dict())
         validate.check_writable_dir(Path(args.log_root) / run.task, "--log_root")
-        if checkpoint is not None:
-            checkpoints.check_models_match(checkpoints.read_checkpoint(checkpoint), run.to_dict()["train"], checkpoint)
+        for source in (checkpoint, args.init_from):
+            if source is not None:
+                checkpoints.check_models_match(checkpoints.read_checkpoint(source), run.to_dict()["train"], source)
         for stale in checkpoints.remove_stale_temp_files(Path(args.log_root) / run.task):
             print(f"Removed {stale}, left by a run killed while saving.")
         if cpu_defaults:
@@ -88,10 +92,7 @@ def main(argv: list[str] | None = None) -> None:
         cli.seed_everything(distributed.rank_seed(run.train.seed))
         runner = BarlowRunner.build(run, device)
         if args.init_from is not None:
-            if args.resume:
-                raise ConfigError("--init_from starts a new run from a checkpoint's weights, --resume continues a run:"
-                                  " use one of them.")
-            runner.load(args.init_from, load_cfg=INIT_FROM_PARTS, map_location=device)
+            checkpoints.load_into(runner, args.init_from, load_cfg=INIT_FROM_PARTS, map_location=device)
             print(f"Initialised from the weights of {args.init_from}.")
         if checkpoint is not None:
             checkpoints.load_into(runner, checkpoint, map_location=device)
