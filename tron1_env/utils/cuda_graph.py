@@ -15,7 +15,8 @@ class GraphedCall:
     The contract of a captured function (the usual one of CUDA graphs):
     - it reads and writes the same tensors at every call: state it reads that other code changes must be
       changed in place (``copy_``, ``+=``), never by assigning a new tensor to the attribute;
-    - it has no host synchronisation and no data-dependent shapes;
+    - it has no host synchronisation, no data-dependent shapes and no random draws (a replay would not advance a
+      custom ``torch.Generator``);
     - what it returns, and tensors it assigns to attributes, live in the graph's memory and are overwritten by
       the next replay: copy them to keep them.
 
@@ -28,16 +29,12 @@ class GraphedCall:
         device: Its device.
         enabled: Capture at all.
         eager_calls: Plain calls before the capture.
-        generators: Custom ``torch.Generator`` s that ``fn`` draws from (registered with the graph, so that every
-            replay draws new numbers and advances them).
     """
 
-    def __init__(self, fn: Callable[[], Any], device: torch.device, enabled: bool = True, eager_calls: int = 2,
-                 generators: tuple[torch.Generator, ...] = ()) -> None:
+    def __init__(self, fn: Callable[[], Any], device: torch.device, enabled: bool = True, eager_calls: int = 2) -> None:
         self.fn = fn
         self.enabled = enabled and device.type == "cuda"
         self.eager_calls = eager_calls
-        self.generators = generators
         self.calls = 0
         self.graph: torch.cuda.CUDAGraph | None = None
         self.outputs: Any = None
@@ -52,7 +49,7 @@ class GraphedCall:
             return self.fn()
         self.calls += 1
         if self.graph is None and self.calls <= self.eager_calls:
-            return self._on_own_stream(self.fn)
+            return self._eager_on_own_stream()
         if self.graph is None:
             self._capture()
             if self.graph is None:
@@ -60,17 +57,15 @@ class GraphedCall:
         self.graph.replay()
         return self.outputs
 
-    def _on_own_stream(self, fn: Callable[[], Any]) -> Any:
+    def _eager_on_own_stream(self) -> Any:
         self.stream.wait_stream(torch.cuda.current_stream())
         with torch.cuda.stream(self.stream):
-            out = fn()
+            out = self.fn()
         torch.cuda.current_stream().wait_stream(self.stream)
         return out
 
     def _capture(self) -> None:
         graph = torch.cuda.CUDAGraph()
-        for generator in self.generators:
-            graph.register_generator_state(generator)
         try:
             self.stream.wait_stream(torch.cuda.current_stream())
             with torch.cuda.graph(graph, stream=self.stream):
