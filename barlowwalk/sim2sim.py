@@ -11,7 +11,7 @@ observation from the sensors (gyro, projected gravity from the orientation, enco
 clock), keeps the history window and the GRU state as the metadata says, and runs ONNX Runtime.
 
 On purpose this file imports nothing of ``tron1_env`` or ``barlow_rsl`` (only numpy, mujoco, onnxruntime, and
-imageio-ffmpeg for ``--video``): whatever the policy needs and the metadata does not say, it cannot know. It prints
+for ``--video`` imageio-ffmpeg and the OpenGL choice of :mod:`barlowwalk.video`): whatever the policy needs and the metadata does not say, it cannot know. It prints
 whether the robot fell, the distance walked, the mean base velocity and yaw rate and the tracking errors, and exits
 with status 1 on a fall.
 """
@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -193,14 +191,6 @@ class Controller:
         return np.clip(tau, -self.limits, self.limits)
 
 
-def configure_gl() -> None:
-    """Headless OpenGL for ``--video`` before mujoco is imported: EGL with an NVIDIA GPU, else OSMesa (the same
-    choice as barlowwalk/video.py, repeated here so that this file stands alone)."""
-    if "MUJOCO_GL" not in os.environ:
-        gpu = Path("/dev/nvidia0").exists() or shutil.which("nvidia-smi") is not None
-        os.environ["MUJOCO_GL"] = "egl" if gpu else "osmesa"
-
-
 class Video:
     """MP4 of the robot from a camera tracking the base, one frame per control step."""
 
@@ -311,6 +301,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sim_dt", type=float, help="physics and PD step in s (default: the metadata's sim_dt)")
     args = parser.parse_args(argv)
     if args.video:
+        from barlowwalk.video import configure_gl  # the OpenGL choice of play.py --video (imports no mujoco)
+
         configure_gl()
     m = run(args.export_dir, args.seconds, args.command, args.video, args.mjcf, args.sim_dt)
     print(f"sim2sim: {args.export_dir}, plain MuJoCo, PD and physics at {1 / m['sim_dt']:.0f} Hz, "
