@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
 
         silence_known_warnings()
         from barlowwalk import cli, run_config, validate
-        from barlowwalk.checkpoint import check_models_match, load_into, read_checkpoint
+        from barlowwalk.checkpoint import check_models_match, read_checkpoint
         from barlowwalk.evaluate import evaluate, format_metrics
         from barlowwalk.exporting import export, onnx_max_abs_diff
         from barlowwalk.runner import BarlowRunner
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
         if not args.no_export:
             validate.check_writable_dir(out_dir, "--export_dir")
         runner = BarlowRunner.build(run, device)
-        load_into(runner, checkpoint_path, load_cfg={"actor": True}, map_location=device)
+        runner.load(str(checkpoint_path), load_cfg={"actor": True}, map_location=device)
         policy = runner.get_inference_policy(device)
         env = runner.env
         recorder = None

@@ -92,10 +92,10 @@ def main(argv: list[str] | None = None) -> None:
         cli.seed_everything(distributed.rank_seed(run.train.seed))
         runner = BarlowRunner.build(run, device)
         if args.init_from is not None:
-            checkpoints.load_into(runner, args.init_from, load_cfg=INIT_FROM_PARTS, map_location=device)
+            runner.load(args.init_from, load_cfg=INIT_FROM_PARTS, map_location=device)
             print(f"Initialised from the weights of {args.init_from}.")
         if checkpoint is not None:
-            checkpoints.load_into(runner, checkpoint, map_location=device)
+            runner.load(str(checkpoint), map_location=device)
             print(f"Resuming {checkpoint} at iteration {runner.current_learning_iteration}, "
                   f"learning rate {runner.alg.learning_rate:.6g}.")
 

@@ -85,20 +85,6 @@ def _short(class_name: str) -> str:
     return class_name.rpartition(":")[2]
 
 
-def load_into(runner, path: str | Path, **kwargs) -> dict:
-    """``runner.load(path, **kwargs)``; weights that do not fit the runner's models are a one-line
-    :class:`ConfigError` naming the file and the first mismatch, instead of torch's page of size mismatches."""
-    try:
-        return runner.load(str(path), **kwargs)
-    except RuntimeError as err:
-        if "state_dict" not in str(err):
-            raise
-        lines = [line.strip() for line in str(err).splitlines() if line.strip()]
-        detail = next((line for line in lines[1:] if "size mismatch" in line), lines[-1])
-        raise ConfigError(f"{path} does not fit the configured models ({lines[0]} {detail}): load it with the "
-                          "config it was trained with (its run's config.yaml).") from None
-
-
 def remove_stale_temp_files(root: str | Path) -> list[Path]:
     """Remove the ``.<name>.<pid>.tmp`` files that :func:`atomic_write` left in the run directories under ``root``
     when a run was killed mid-save: those whose writer is gone (its pid is dead, or the process with that pid

@@ -84,7 +84,7 @@ def load_policy(
         seed: ``env.seed`` (default: the checkpoint's).
     """
     from barlowwalk import run_config
-    from barlowwalk.checkpoint import read_checkpoint
+    from barlowwalk.checkpoint import check_models_match, read_checkpoint
     from barlowwalk.runner import BarlowRunner
 
     path = checkpoint_file(source)
@@ -95,6 +95,7 @@ def load_policy(
         config=saved, sets=sets, flags={"env.num_envs": num_envs, "env.seed": seed},
         env_from_task=task if other_task else None, env_overrides=overrides,
     )
+    check_models_match(checkpoint, run.to_dict()["train"], path)  # before the env is built
     runner = BarlowRunner.build(run, device)
     runner.load(str(path), load_cfg={"actor": True}, map_location=device)
     return LoadedPolicy(runner.env, runner.get_inference_policy(device), run, path, checkpoint.get("iter"))

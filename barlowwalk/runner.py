@@ -22,6 +22,7 @@ from pathlib import Path
 
 import torch
 from rsl_rl.runners import OnPolicyRunner
+from tron1_env.utils.config import ConfigError
 
 from barlowwalk import distributed
 from barlowwalk.checkpoint import atomic_save
@@ -102,8 +103,18 @@ class BarlowRunner(OnPolicyRunner):
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         """rsl-rl's ``load``; then the next ``learn`` starts at the iteration after the checkpoint's, and (when the
-        whole checkpoint is loaded) the curves continue from its window of finished episodes."""
-        infos = super().load(path, load_cfg, strict, map_location)
+        whole checkpoint is loaded) the curves continue from its window of finished episodes. Weights that do not
+        fit the models are a one-line :class:`ConfigError` naming the file and the first mismatch, instead of
+        torch's page of size mismatches."""
+        try:
+            infos = super().load(path, load_cfg, strict, map_location)
+        except RuntimeError as err:
+            if "state_dict" not in str(err):
+                raise
+            lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+            detail = next((line for line in lines[1:] if "size mismatch" in line), lines[-1])
+            raise ConfigError(f"{path} does not fit the configured models ({lines[0]} {detail}): load it with the "
+                              "config it was trained with (its run's config.yaml).") from None
         if load_cfg is None or load_cfg.get("iteration"):
             self.current_learning_iteration += 1
         if load_cfg is None and infos and "episode_window" in infos:

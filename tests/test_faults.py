@@ -24,7 +24,7 @@ import pytest
 import torch
 
 from barlowwalk import run_config
-from barlowwalk.checkpoint import atomic_save, load_into, read_checkpoint, remove_stale_temp_files
+from barlowwalk.checkpoint import atomic_save, read_checkpoint, remove_stale_temp_files
 from barlowwalk.run_dir import find_run, new_run_dir
 from barlowwalk.runner import BarlowRunner
 from barlowwalk.train_config import train_dict
@@ -279,7 +279,7 @@ def test_weights_of_other_sizes_are_one_line(barlow_run):
                                  flags={"env.num_envs": 4})
     other = BarlowRunner(runner.env, train_dict(smaller.train), None, "cpu", smaller.to_dict())
     with pytest.raises(ConfigError) as err:
-        load_into(other, run_dir / "model_1.pt", load_cfg={"actor": True})
+        other.load(str(run_dir / "model_1.pt"), load_cfg={"actor": True})
     assert str(err.value).startswith(f"{run_dir / 'model_1.pt'} does not fit the configured models (Error(s) in "
                                      "loading state_dict for BarlowActor:")
     assert "size mismatch" in str(err.value) and "\n" not in str(err.value)
