@@ -87,8 +87,7 @@ def main(argv: list[str] | None = None) -> None:
             from barlowwalk.viewer import check_display
 
             check_display()
-        device = cli.resolve_device(args.device)
-        cli.configure_cpu_threads(device)
+        device = cli.setup_device(args.device)
         run_config.import_modules(args.imports)
         checkpoint_path, run_dir = locate_checkpoint(args)
         checkpoint = read_checkpoint(checkpoint_path)

@@ -96,15 +96,22 @@ def exit_on_config_error():
 
 
 def resolve_device(requested: str | None) -> str:
-    """``requested``, or the first GPU if there is one, else ``"cpu"``."""
+    """``requested`` (checked: a device this machine has, :func:`tron1_env.utils.device.resolve_device`), or the
+    first GPU if there is one, else ``"cpu"``."""
     import torch
-    from tron1_env.utils.config import ConfigError
+    from tron1_env.utils.device import resolve_device as check_device
 
     if requested is None:
         return "cuda:0" if torch.cuda.is_available() else "cpu"
-    if requested.startswith("cuda") and not torch.cuda.is_available():
-        raise ConfigError(f"--device {requested}: torch sees no GPU here; use --device cpu.")
+    check_device(requested)
     return requested
+
+
+def setup_device(requested: str | None) -> str:
+    """:func:`resolve_device`, then :func:`configure_cpu_threads` for it: the device of an evaluation command."""
+    device = resolve_device(requested)
+    configure_cpu_threads(device)
+    return device
 
 
 def sets_key(assignments: list[str], key: str) -> bool:

@@ -258,11 +258,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="latent", help="output directory (default: latent)")
     args = parser.parse_args(argv)
 
-    from barlowwalk.cli import configure_cpu_threads, exit_on_config_error, resolve_device
+    from barlowwalk.cli import exit_on_config_error, setup_device
 
     with exit_on_config_error():
-        device = resolve_device(args.device)
-        configure_cpu_threads(device)
+        device = setup_device(args.device)
         result = run_latent(args.source, args.out, device, args.types, args.level, args.num_envs, args.steps,
                             args.samples, args.stride, args.speed, not args.no_domain_rand, not args.no_push,
                             args.task, args.set, args.seed)

@@ -140,11 +140,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser().parse_args(argv)
     args.argv = argv
 
-    from barlowwalk.cli import configure_cpu_threads, exit_on_config_error, resolve_device
+    from barlowwalk.cli import exit_on_config_error, setup_device
 
     with exit_on_config_error():
-        args.device = resolve_device(args.device)
-        configure_cpu_threads(args.device)
+        args.device = setup_device(args.device)
         run_all(args)
     print(f"Wrote {Path(args.out) / 'summary.md'}")
 

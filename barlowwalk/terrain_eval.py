@@ -370,11 +370,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="terrain_eval", help="output directory (default: terrain_eval)")
     args = parser.parse_args(argv)
 
-    from barlowwalk.cli import configure_cpu_threads, exit_on_config_error, resolve_device
+    from barlowwalk.cli import exit_on_config_error, setup_device
 
     with exit_on_config_error():
-        device = resolve_device(args.device)
-        configure_cpu_threads(device)
+        device = setup_device(args.device)
         results, tables = run_terrain_eval(
             args.source, args.out, device, args.types, args.levels, args.num_envs, args.speed, args.episode_s,
             not args.no_domain_rand, not args.no_push, args.task, args.set, args.seed, args.pass_rate,

@@ -203,12 +203,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="tracking", help="output directory (default: tracking)")
     args = parser.parse_args(argv)
 
-    from barlowwalk.cli import configure_cpu_threads, exit_on_config_error, resolve_device
+    from barlowwalk.cli import exit_on_config_error, setup_device
     from barlowwalk.loading import parse_methods
 
     with exit_on_config_error():
-        device = resolve_device(args.device)
-        configure_cpu_threads(device)
+        device = setup_device(args.device)
         _, table = run_tracking(parse_methods(args.methods), args.out, device, args.num_envs, args.command,
                                 args.random_commands, args.switch_at, args.task, args.set, args.seed)
     print(table)

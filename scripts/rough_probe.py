@@ -151,8 +151,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     args.task = args.task or "tron1_rough"
     with cli.exit_on_config_error():
-        device = cli.resolve_device(args.device)
-        cli.configure_cpu_threads(device)
+        device = cli.setup_device(args.device)
         path, run_dir = locate_checkpoint(args)
         checkpoint = read_checkpoint(path)
         if args.climb:
