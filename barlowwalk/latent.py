@@ -34,6 +34,8 @@ import torch
 
 from tron1_env.utils.config import ConfigError
 
+from barlowwalk.terrain_eval import DEFAULT_SPEED
+
 PAPER_TYPES = ["rough", "slope_up", "slope_down", "stairs_up", "stairs_down"]
 """The terrain types of the paper's t-SNE figure (obstacles left out)."""
 DEFAULT_LEVEL = 3
@@ -54,7 +56,6 @@ def collect_latents(env, policy, assignment, num_steps: int, stride: int = 5) ->
                           f"get_history() (BarlowWalk, mlp_history, slr).")
     env.place_on_tiles(assignment.levels, assignment.cols)
     curriculum = env.terrain_curriculum
-    origins = curriculum.origins[assignment.levels, assignment.cols, 0:2]  # [N, 2]
     platform = curriculum.platform_radius[assignment.levels, assignment.cols]  # [N]
     half_tile = curriculum.tile_size / 2
     all_z, keep = [], []  # every env's z at every sampled step; selected at the end (no host sync per step)
@@ -63,7 +64,7 @@ def collect_latents(env, policy, assignment, num_steps: int, stride: int = 5) ->
     obs = env.get_observations()
     for t in range(num_steps):
         if t % stride == 0:
-            offset = (env.sim.qpos[:, 0:2] - origins).abs().amax(dim=1)
+            offset = curriculum.tile_offset(env.sim.qpos[:, 0:2])
             keep.append((offset > platform) & (offset < half_tile))
             all_z.append(policy.encode(policy.get_history(obs)))
         obs, _, dones, _ = env.step(policy(obs))
@@ -186,7 +187,7 @@ def run_latent(
     num_steps: int | None = None,
     per_type: int = SAMPLES_PER_TYPE,
     stride: int = 5,
-    speed: float = 0.5,
+    speed: float = DEFAULT_SPEED,
     domain_rand: bool = True,
     push: bool = True,
     task: str | None = None,
@@ -248,7 +249,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, help="steps to run (default: one episode)")
     parser.add_argument("--stride", type=int, default=5, help="keep z every N steps (default 5)")
     parser.add_argument("--samples", type=int, default=SAMPLES_PER_TYPE, help="samples per type (default 400)")
-    parser.add_argument("--speed", type=float, default=0.5, help="forward command, m/s (default 0.5)")
+    parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="forward command, m/s (default 0.5)")
     parser.add_argument("--no_domain_rand", action="store_true")
     parser.add_argument("--no_push", action="store_true")
     parser.add_argument("--task", help="use this task's env config (default as terrain_eval)")

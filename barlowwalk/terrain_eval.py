@@ -120,17 +120,15 @@ class TileExits:
     """``rollout`` callback: which envs reached the edge of their own tile in their first episode, i.e. before any
     fall (the terrain curriculum's rule for moving up a level). Call it after every step from the placement on."""
 
-    def __init__(self, env, assignment: CellAssignment) -> None:
-        curriculum = env.terrain_curriculum
-        self.origins = curriculum.origins[assignment.levels, assignment.cols, 0:2]  # [N, 2]
-        self.half_tile = curriculum.tile_size / 2
+    def __init__(self, env) -> None:
+        self.half_tile = env.terrain_curriculum.tile_size / 2
         self.steps = 0
         self.exited = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
 
     def __call__(self, env) -> None:
         self.steps += 1
         first_episode = env.episode_length_buf == self.steps  # 0 after a reset
-        offset = (env.sim.qpos[:, 0:2] - self.origins).abs().amax(dim=1)
+        offset = env.terrain_curriculum.tile_offset(env.sim.qpos[:, 0:2])  # placed: the assignment's tiles
         self.exited |= first_episode & (offset >= self.half_tile)
 
 
@@ -150,9 +148,10 @@ def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_st
     check_command(env, [speed, 0.0, 0.0])
     env.place_on_tiles(assignment.levels, assignment.cols)
     steps = int(num_steps or env.max_episode_length)
-    exits = TileExits(env, assignment)
+    exits = TileExits(env)
     stats = rollout(env, policy, steps, on_step=exits)
-    duration = min(steps, int(env.max_episode_length)) * env.dt
+    episode_steps = min(steps, int(env.max_episode_length))
+    duration = episode_steps * env.dt
     required = SUCCESS_FRACTION * abs(speed) * duration
     success = ~stats["first_fell"] & (stats["first_distance"] >= required)
 
@@ -179,7 +178,7 @@ def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_st
             "required_distance": required,
             "lin_vel_error": sums["first_lin_error"][c] / length,
             "yaw_rate_error": sums["first_yaw_error"][c] / length,
-            "episode_length": sums["first_length"][c] / n / min(steps, int(env.max_episode_length)),
+            "episode_length": sums["first_length"][c] / n / episode_steps,
         })
     return results
 

@@ -80,7 +80,7 @@ def test_tile_exits_count_only_the_first_episode(rough_env):
     env = rough_env
     assignment = assign_cells(env.terrain, ["rough", "stairs_up"], [1], env.num_envs, "cpu")
     env.place_on_tiles(assignment.levels, assignment.cols)
-    exits = TileExits(env, assignment)
+    exits = TileExits(env)
     env.step(torch.zeros(env.num_envs, env.num_actions))
     exits(env)
     assert not bool(exits.exited.any())  # one step from the spawn point

@@ -156,6 +156,11 @@ class TerrainCurriculum:
         """[N, 3] centre of each env's tile (x, y, ground height)."""
         return self.origins[self.levels, self.cols]
 
+    def tile_offset(self, base_xy: torch.Tensor) -> torch.Tensor:
+        """[N] how far each env's ``base_xy`` [N, 2] is from its own tile's centre along the farther axis (m): past
+        half a tile it has left the tile, within ``platform_radius`` it is on the flat platform."""
+        return (base_xy - self.env_origins()[:, :2]).abs().amax(dim=1)
+
     def spawn_xy(self) -> torch.Tensor:
         """[N, 2] a random spawn point on each env's tile platform (every env; the caller masks)."""
         points = spawn_positions(
