@@ -46,10 +46,11 @@ def tracking_overrides(command=DEFAULT_COMMAND, random_commands: bool = False, s
         resampling_time = switch_at * dt if switch_at else cfg.episode_length_s + 1.0
         if not random_commands:
             return {**command_overrides(command, cfg), "commands.resampling_time": resampling_time}
-        ranges = getattr(getattr(cfg, "curriculum", None), "commands", None) or cfg.commands
+        curriculum = getattr(getattr(cfg, "curriculum", None), "commands", None)
+        ranges = curriculum or cfg.commands
         out = {f"commands.{name}": list(getattr(ranges, name)) for name in ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")}
         out.update({"commands.standing_fraction": 0.0, "commands.resampling_time": resampling_time})
-        if hasattr(getattr(cfg, "curriculum", None), "commands"):
+        if curriculum is not None:
             out["curriculum.commands.enabled"] = False
         return out
 
@@ -78,7 +79,8 @@ def step_errors(env, policy, window: int = WINDOW, start: int = 0) -> dict[str, 
         policy.reset()
     obs = env.get_observations()
     for t in range(start + window):
-        command = env.commands.clone()  # what this step is measured against (a done env's next one comes after)
+        # What this step is measured against (a done env's next command comes after it).
+        command = env.commands.clone() if t >= start else None
         obs, _, dones, extras = env.step(policy(obs))
         if hasattr(policy, "reset"):
             policy.reset(dones)
