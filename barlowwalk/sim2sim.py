@@ -142,6 +142,19 @@ class Controller:
             self.hidden = np.zeros(shape, dtype=np.float32)  # zeros at the episode start
         if set(inputs) != known:
             fail(f"policy.onnx takes {sorted(inputs)}; this script feeds {sorted(known)}")
+        self.output_names = [o.name for o in self.session.get_outputs()]
+        joints = len(m["joint_names"])
+        sizes = {"ang_vel": 3, "projected_gravity": 3, "commands": 3, "joint_pos": joints, "joint_vel": joints,
+                 "last_action": joints, "phase_sin_cos": 2}
+        offset = 0
+        for term in m["observation"]["terms"]:
+            if term["name"] not in sizes:
+                fail(f"observation term '{term['name']}' is not one this script knows: {sorted(sizes)}")
+            start, stop = term["slice"]
+            if stop - start != sizes[term["name"]] or start != offset:
+                fail(f"observation term '{term['name']}' has slice {term['slice']}")
+            offset = stop
+        self.terms = [term["name"] for term in m["observation"]["terms"]]
 
     def observation(self, sensors: dict[str, np.ndarray]) -> np.ndarray:
         """The policy frame [frame_size] of the current control step, in the metadata's term order."""
@@ -156,16 +169,9 @@ class Controller:
             "last_action": self.last_action,
             "phase_sin_cos": np.array([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)]),
         }
-        parts = []
-        for term in m["observation"]["terms"]:
-            if term["name"] not in values:
-                fail(f"observation term '{term['name']}' is not one this script knows: {sorted(values)}")
-            start, stop = term["slice"]
-            if stop - start != len(values[term["name"]]) or start != sum(len(p) for p in parts):
-                fail(f"observation term '{term['name']}' has slice {term['slice']}")
-            parts.append(values[term["name"]])
-        clip = m["observation"]["clip"]
-        return np.clip(np.concatenate(parts).astype(np.float32) * self.scale, -clip, clip)
+        clip = m["observation"]["clip"]  # the terms and their slices were checked in __post_init__
+        frame = np.concatenate([values[name] for name in self.terms]).astype(np.float32)
+        return np.clip(frame * self.scale, -clip, clip)
 
     def act(self, sensors: dict[str, np.ndarray]) -> None:
         """One control step: observe, update the history, run the policy, set the joint targets."""
@@ -176,7 +182,7 @@ class Controller:
         feeds = {m["observation"]["input"]: frame[None], m["history"]["input"]: np.concatenate(self.frames)[None]}
         if self.hidden is not None:
             feeds[m["recurrent_state"]["input"]] = self.hidden
-        outputs = dict(zip([o.name for o in self.session.get_outputs()], self.session.run(None, feeds)))
+        outputs = dict(zip(self.output_names, self.session.run(None, feeds)))
         if self.hidden is not None:
             self.hidden = outputs[m["recurrent_state"]["output"]]
         clip = m["action"]["clip"]
