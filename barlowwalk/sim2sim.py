@@ -244,8 +244,9 @@ def run(export_dir: str | Path, seconds: float = 20.0, command=(0.5, 0.0, 0.0), 
     mjcf = Path(mjcf or meta["robot_model"])
     model = build_model(meta, mjcf if mjcf.is_absolute() else REPO_ROOT / mjcf, sim_dt)
     data = mujoco.MjData(model)
-    if model.nkey and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home") >= 0:
-        mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
+    home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")  # -1 if there is none
+    if home >= 0:
+        mujoco.mj_resetDataKeyframe(model, data, home)
     data.ctrl[:] = 0.0
     sensors = Sensors(model, meta["joint_names"])
     controller = Controller(meta, session, np.asarray(command, dtype=np.float64))
