@@ -47,6 +47,7 @@ def main(argv: list[str] | None = None) -> None:
     args = train_parser().parse_args(argv)
     with exit_on_config_error():
         from tron1_env.utils.config import ConfigError
+        from tron1_env.utils.files import remove_stale_temp_files
 
         from barlowwalk import checkpoint as checkpoints
         from barlowwalk import cli, cpu_run, distributed, recovery, run_config, validate
@@ -84,7 +85,7 @@ def main(argv: list[str] | None = None) -> None:
         for source in (checkpoint, args.init_from):
             if source is not None:
                 checkpoints.check_models_match(checkpoints.read_checkpoint(source), run.to_dict()["train"], source)
-        for stale in checkpoints.remove_stale_temp_files(Path(args.log_root) / run.task):
+        for stale in remove_stale_temp_files(Path(args.log_root) / run.task):
             print(f"Removed {stale}, left by a run killed while saving.")
         if cpu_defaults:
             print(cpu_run.cpu_defaults_message(cpu_defaults, run.task))

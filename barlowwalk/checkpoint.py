@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import os
-import re
 from pathlib import Path
 
 import torch
@@ -17,9 +16,6 @@ from tron1_env.utils.config import ConfigError
 from tron1_env.utils.files import atomic_write
 
 from barlowwalk.run_dir import CHECKPOINT, checkpoints
-
-TEMP_FILE = re.compile(r"^\..+\.(\d+)\.tmp$")
-
 
 def atomic_save(obj, path: str | Path) -> None:
     """``torch.save(obj, path)`` through a temporary file in the same directory and ``os.replace``: a reader never
@@ -83,44 +79,6 @@ def check_models_match(checkpoint: dict, train_cfg: dict, path: str | Path) -> N
 
 def _short(class_name: str) -> str:
     return class_name.rpartition(":")[2]
-
-
-def remove_stale_temp_files(root: str | Path) -> list[Path]:
-    """Remove the ``.<name>.<pid>.tmp`` files that :func:`atomic_write` left in the run directories under ``root``
-    when a run was killed mid-save: those whose writer is gone (its pid is dead, or the process with that pid
-    started after the file was last written). Returns the removed paths."""
-    removed = []
-    for tmp in Path(root).glob("*/.*.tmp"):
-        match = TEMP_FILE.match(tmp.name)
-        if match is None:
-            continue
-        started = _process_start_time(int(match.group(1)))
-        try:
-            if started is None or tmp.stat().st_mtime < started - 2.0:  # 2 s: the start time's resolution
-                tmp.unlink()
-                removed.append(tmp)
-        except FileNotFoundError:  # its writer finished (or another start removed it) meanwhile
-            pass
-    return removed
-
-
-def _process_start_time(pid: int) -> float | None:
-    """When process ``pid`` started (seconds since the epoch), or None if there is no such process."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
-        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
-                    if line.startswith("btime"))
-        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22 of proc(5): starttime in ticks
-    except FileNotFoundError:
-        return None
-    except OSError:  # no /proc (not Linux): alive or not, with no start time to compare
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return None
-        except PermissionError:
-            pass
-        return float("-inf")
 
 
 def saved_run_config(checkpoint: dict) -> dict | None:

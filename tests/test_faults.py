@@ -24,12 +24,13 @@ import pytest
 import torch
 
 from barlowwalk import run_config
-from barlowwalk.checkpoint import atomic_save, read_checkpoint, remove_stale_temp_files
+from barlowwalk.checkpoint import atomic_save, read_checkpoint
 from barlowwalk.run_dir import find_run, new_run_dir
 from barlowwalk.runner import BarlowRunner
 from barlowwalk.train_config import train_dict
 from barlowwalk.validate import check_writable_dir
 from tron1_env.utils.config import ConfigError, load_yaml, save_yaml
+from tron1_env.utils.files import remove_stale_temp_files
 
 REPO = Path(__file__).resolve().parents[1]
 SMALL = ["--num_envs", "4", "--set", "train.num_steps_per_env=4"]
