@@ -54,7 +54,7 @@ def run_all(args) -> str:
             lines += [f"### {label}", "", tables, "", f"![terrain {label}](terrain/{label}/terrain_eval.png)", ""]
 
     if "tracking" not in skip:
-        track_curves, table = tracking.run_tracking(
+        _, table = tracking.run_tracking(
             methods, out / "tracking", args.device, args.tracking_envs, sets=args.set, seed=args.seed)
         meta = json.loads((out / "tracking" / "tracking.json").read_text())["methods"]
         for label, m in meta.items():
