@@ -25,15 +25,17 @@ INSTALL_GL = {
 
 
 def offscreen_backend() -> str | None:
-    """The headless OpenGL backend this machine can use: ``egl`` with an NVIDIA GPU, else ``osmesa`` where
-    libOSMesa is installed, else ``egl`` where a libEGL is (Mesa's renders in software); ``None`` if neither."""
+    """The headless OpenGL backend this machine can use: ``egl`` with an NVIDIA GPU and a libEGL, else ``osmesa``
+    where libOSMesa is installed, else ``egl`` where a libEGL is (Mesa's renders in software); ``None`` if neither.
+    A GPU without libEGL (a bare CUDA container) is not enough: ``MUJOCO_GL=egl`` would make ``import mujoco`` fail."""
     import ctypes.util
 
-    if Path("/dev/nvidia0").exists() or shutil.which("nvidia-smi") is not None:
+    has_egl = ctypes.util.find_library("EGL") is not None
+    if has_egl and (Path("/dev/nvidia0").exists() or shutil.which("nvidia-smi") is not None):
         return "egl"
     if ctypes.util.find_library("OSMesa"):
         return "osmesa"
-    return "egl" if ctypes.util.find_library("EGL") else None
+    return "egl" if has_egl else None
 
 
 def configure_gl() -> str:
