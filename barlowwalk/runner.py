@@ -93,19 +93,21 @@ class BarlowRunner(OnPolicyRunner):
 
     def save(self, path: str, infos: dict | None = None) -> None:
         """rsl-rl's checkpoint dict, written atomically, with ``infos = {"config", "learning_rate",
-        "episode_window", **infos}`` (the logger's last finished episodes, so that resumed curves continue)."""
+        "episode_window", "curriculum", **infos}`` (the logger's last finished episodes and the env's curricula, so
+        that a resumed run's curves and curricula continue)."""
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = {"config": self.run_config, "learning_rate": self.alg.learning_rate,
-                          "episode_window": self.logger.episode_window(), **(infos or {})}
+                          "episode_window": self.logger.episode_window(),
+                          "curriculum": self.env.curriculum_state(), **(infos or {})}
         atomic_save(saved, path)
         self.logger.save_model(path, self.current_learning_iteration)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         """rsl-rl's ``load``; then the next ``learn`` starts at the iteration after the checkpoint's, and (when the
-        whole checkpoint is loaded) the curves continue from its window of finished episodes. Weights that do not
-        fit the models are a one-line :class:`ConfigError` naming the file and the first mismatch, instead of
-        torch's page of size mismatches."""
+        whole checkpoint is loaded) the curves continue from its window of finished episodes and the env's curricula
+        from their saved state. Weights that do not fit the models are a one-line :class:`ConfigError` naming the
+        file and the first mismatch, instead of torch's page of size mismatches."""
         try:
             infos = super().load(path, load_cfg, strict, map_location)
         except RuntimeError as err:
@@ -119,4 +121,6 @@ class BarlowRunner(OnPolicyRunner):
             self.current_learning_iteration += 1
         if load_cfg is None and infos and "episode_window" in infos:
             self.logger.load_episode_window(infos["episode_window"])
+        if load_cfg is None and infos and "curriculum" in infos:
+            self.env.load_curriculum_state(infos["curriculum"])
         return infos

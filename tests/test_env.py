@@ -205,8 +205,16 @@ def test_time_outs_are_reported_apart_from_falls(env):
     assert extras["time_outs"].tolist() == [True, False, False, False]
     assert dones[0] and dones[1]
     assert not dones[2] and not dones[3]
-    _, _, _, extras = env.step(torch.zeros(N, 8))
+    # Logged as shares of envs by how their last finished episode ended, which persists until the next end.
+    assert env.last_episode_timed_out[:2].tolist() == [True, False] and env.last_episode_fell[:2].tolist() == [False, True]
+    episode = extras["episode"]
+    assert episode["Episode_Termination/fall"] == pytest.approx(env.last_episode_fell.float().mean().item())
+    assert episode["Episode_Termination/time_out"] == pytest.approx(env.last_episode_timed_out.float().mean().item())
+    assert episode["Episode_Termination/fall"] >= 1 / N and episode["Episode_Termination/time_out"] >= 1 / N
+    _, _, dones, extras = env.step(torch.zeros(N, 8))
     assert not extras["time_outs"].any(), "time_outs must be rewritten every step"
+    assert not dones[:2].any()
+    assert env.last_episode_timed_out[:2].tolist() == [True, False] and env.last_episode_fell[:2].tolist() == [False, True]
 
 
 def test_commands_resample_from_ranges_with_standing_share():

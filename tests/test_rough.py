@@ -244,6 +244,44 @@ def test_command_curriculum_widens_with_good_tracking(env):
         env.last_episode_sums[k].copy_(v)
 
 
+def test_curricula_continue_from_a_checkpoint(env, tmp_path):
+    """A resumed run continues the terrain levels and command ranges of its checkpoint (rsl-rl resumes only the
+    learner): saved by ``BarlowRunner.save``, restored by ``load``, every env restarting on its restored tile."""
+    from barlowwalk.run_config import resolve
+    from barlowwalk.runner import BarlowRunner
+    from barlowwalk.train_config import train_dict
+
+    terrain, commands = env.terrain_curriculum, env.command_curriculum
+    before = env.curriculum_state()
+    run = resolve(task="tron1_rough", algo="barlow", flags={"env.num_envs": N})
+    runner = BarlowRunner(env, train_dict(run.train), None, "cpu", run.to_dict())
+    levels = torch.arange(N) % env.cfg.terrain.num_levels
+    terrain.levels.copy_(levels)
+    commands.highs.copy_(commands.limit_highs)
+    runner.save(str(tmp_path / "model_0.pt"))
+
+    terrain.levels.zero_()
+    commands.highs.copy_(before["commands"]["highs"])
+    env.episode_length_buf.fill_(7)
+    runner.load(str(tmp_path / "model_0.pt"))
+    assert torch.equal(terrain.levels, levels)
+    torch.testing.assert_close(commands.highs, commands.limit_highs)
+    assert (env.episode_length_buf == 0).all(), "the envs did not restart on their restored tiles"
+    origins = terrain.origins[levels, terrain.cols]
+    assert ((env.sim.qpos[:, 0:2] - origins[:, 0:2]).abs() <= env.cfg.curriculum.terrain.spawn_xy_range).all()
+    torch.testing.assert_close(env.env_origins, origins)
+
+    # Another number of envs: each takes a level of the saved envs on its own column.
+    saved = {"levels": torch.tensor([0, 2, 1, 1, 2, 0] * 2), "cols": torch.arange(N) % 6}
+    terrain.load_state_dict(saved)
+    for col in range(6):
+        assert set(terrain.levels[terrain.cols == col].tolist()) <= set(saved["levels"][saved["cols"] == col].tolist())
+    with pytest.raises(ValueError, match="no env on column"):
+        terrain.load_state_dict({"levels": torch.zeros(3, dtype=torch.long), "cols": torch.zeros(3, dtype=torch.long)})
+    env.load_curriculum_state(before)
+    reset_all(env)
+
+
 # ----------------------------------------------------------------------------------------------------
 # Terrain sensing
 # ----------------------------------------------------------------------------------------------------

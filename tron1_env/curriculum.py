@@ -199,6 +199,30 @@ class TerrainCurriculum:
         levels = update_levels(self.levels, up & mask, down & mask, self.num_levels, self.generator)
         self.levels.copy_(levels)
 
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """What a resumed run needs to continue the curriculum: every env's tile (CPU tensors)."""
+        return {"levels": self.levels.cpu(), "cols": self.cols.cpu()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        """Continue the curriculum of :meth:`state_dict`: each env takes the level of the saved env with its index
+        when the saved run had the same envs on the same columns, else that of a random saved env of its column
+        (another ``num_envs``: the levels per terrain column keep their distribution). The envs move at their next
+        reset."""
+        levels, cols = state["levels"].to(self.levels.device), state["cols"].to(self.cols.device)
+        if levels.shape == self.levels.shape and torch.equal(cols, self.cols):
+            self.levels.copy_(levels.clamp(0, self.num_levels - 1))
+            return
+        new = torch.zeros_like(self.levels)
+        for col in self.cols.unique().tolist():
+            saved = levels[cols == col]
+            mine = self.cols == col
+            if saved.numel() == 0:
+                raise ValueError(f"The saved terrain curriculum has no env on column {col}: it is from another "
+                                 "terrain grid.")
+            pick = torch.randint(0, saved.numel(), (int(mine.sum()),), device=saved.device, generator=self.generator)
+            new[mine] = saved[pick]
+        self.levels.copy_(new.clamp(0, self.num_levels - 1))
+
     def log(self) -> dict[str, torch.Tensor]:
         """TensorBoard scalars: the mean level, and the mean level per terrain type (0-dim tensors)."""
         levels = self.levels.float()
@@ -236,6 +260,15 @@ class CommandCurriculum:
         highs = torch.maximum(self.highs, torch.minimum(self.highs + self.step, self.limit_highs))
         self.lows.copy_(torch.where(good, lows, self.lows))
         self.highs.copy_(torch.where(good, highs, self.highs))
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The current ranges (CPU tensors), for a resumed run."""
+        return {"lows": self.lows.cpu(), "highs": self.highs.cpu()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        """Continue from the ranges of :meth:`state_dict`, kept within this config's limits."""
+        self.lows.copy_(torch.maximum(state["lows"].to(self.lows), self.limit_lows))
+        self.highs.copy_(torch.minimum(state["highs"].to(self.highs), self.limit_highs))
 
     def log(self) -> dict[str, torch.Tensor]:
         """TensorBoard scalars: the upper end of each range (0-dim tensors)."""

@@ -221,6 +221,9 @@ class LeggedRobot(VecEnv):
                 self.reward_functions[name] = getattr(self, f"_reward_{name}")
         self.episode_sums = {name: torch.zeros(self.num_envs, device=self.device) for name in self.reward_scales}
         self.last_episode_sums = {name: torch.zeros_like(v) for name, v in self.episode_sums.items()}
+        # How each env's last finished episode ended (both false before its first end).
+        self.last_episode_fell = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        self.last_episode_timed_out = torch.zeros_like(self.last_episode_fell)
 
     def _set_gains(self) -> None:
         """Write the per-env PD gains into the position actuators: force = kp (target - q) - kd qdot."""
@@ -362,7 +365,8 @@ class LeggedRobot(VecEnv):
 
     def _episode_log(self, dones: torch.Tensor) -> dict[str, torch.Tensor]:
         """TensorBoard scalars. Per reward term: each env's last finished episode sum per second of episode
-        (legged_gym's normalisation), so that averaging over envs needs no host-side masking."""
+        (legged_gym's normalisation), so that averaging over envs needs no host-side masking; likewise the share of
+        envs whose last episode ended in a fall or a time-out."""
         log = {}
         for name, episode_sum in self.episode_sums.items():
             last = self.last_episode_sums[name]
@@ -370,8 +374,13 @@ class LeggedRobot(VecEnv):
             log[f"Episode_Reward/{name}"] = last.clone()
         log["Metrics/lin_vel_error"] = self.lin_vel_error.clone()
         log["Metrics/ang_vel_error"] = self.ang_vel_error.clone()
-        log["Episode_Termination/fall"] = (self.fall_buf & ~self.time_out_buf).float().mean()
-        log["Episode_Termination/time_out"] = self.time_out_buf.float().mean()
+        # Shares of envs whose last finished episode ended so (not of the envs ending at this step, which for
+        # 20 s episodes is ~1000 times smaller and rounds to 0 in the console).
+        fell = self.fall_buf & ~self.time_out_buf
+        self.last_episode_fell.copy_(torch.where(dones, fell, self.last_episode_fell))
+        self.last_episode_timed_out.copy_(torch.where(dones, ~fell, self.last_episode_timed_out))
+        log["Episode_Termination/fall"] = self.last_episode_fell.float().mean()
+        log["Episode_Termination/time_out"] = self.last_episode_timed_out.float().mean()
         log["Sim/blowups"] = self.blowup_buf.float().sum()
         log["Sim/overflow_worlds"] = self.sim.physics_overflow().float().sum()
         log["Sim/bad_actions"] = self.bad_action_buf.float().sum()
@@ -402,6 +411,14 @@ class LeggedRobot(VecEnv):
             episode_sum.masked_fill_(mask, 0.0)
         self._resample_commands(mask)
         self._after_reset(mask)
+
+    def curriculum_state(self) -> dict[str, dict[str, torch.Tensor]]:
+        """The curricula's state (CPU tensors by curriculum name), stored in checkpoints so that a resumed run
+        continues its curricula; none here (see tron1_env/tasks/rough.py)."""
+        return {}
+
+    def load_curriculum_state(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
+        """Continue the curricula of :meth:`curriculum_state`; none here."""
 
     # Hooks for tasks (no-ops here; see tron1_env/tasks/rough.py).
     def _pre_physics_step(self) -> None:

@@ -124,6 +124,27 @@ class LeggedRobotRough(LeggedRobot):
             log.update(self.command_curriculum.log())
         return log
 
+    def curriculum_state(self) -> dict[str, dict[str, torch.Tensor]]:
+        state = {}
+        if self.terrain_curriculum is not None and self.cfg.curriculum.terrain.enabled:
+            state["terrain"] = self.terrain_curriculum.state_dict()
+        if self.command_curriculum is not None:
+            state["commands"] = self.command_curriculum.state_dict()
+        return state
+
+    def load_curriculum_state(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
+        """Continue the saved curricula (those this config has enabled); every env then starts a new episode on its
+        restored tile, so that no episode begun elsewhere is judged at the restored level."""
+        if self.command_curriculum is not None and "commands" in state:
+            self.command_curriculum.load_state_dict(state["commands"])
+        if self.terrain_curriculum is not None and self.cfg.curriculum.terrain.enabled and "terrain" in state:
+            self.terrain_curriculum.load_state_dict(state["terrain"])
+            self.env_origins.copy_(self.terrain_curriculum.env_origins())
+            self.episode_length_buf.zero_()  # no finished episodes: the reset below judges none
+            everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+            self._reset(everyone)
+            self.obs = self._compute_observations(everyone)
+
     # ------------------------------------------------------------------------------------------------
     def place_on_tiles(self, levels: torch.Tensor, cols: torch.Tensor) -> None:
         """Move env i to terrain tile (``levels[i]``, ``cols[i]``) (both [N] int) and start a new episode in
