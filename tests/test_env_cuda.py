@@ -3,7 +3,6 @@ rollout loop (policy, env step, storage, logger) makes no host synchronisation."
 
 from __future__ import annotations
 
-import mujoco_warp as mjw
 import pytest
 import torch
 from torch.utils.tensorboard import SummaryWriter
@@ -59,22 +58,58 @@ def test_rollout_loop_has_no_host_sync(tmp_path):
     assert int(runner.logger._ended) > 0, "no episode ended: the reset path was not exercised"
 
 
+class EagerCheckedGraph:
+    """An env's post-physics CUDA graph that, at every replay, runs the eager code on the same state as well and
+    compares the two: every tensor the step leaves, and the rewards. The physics is shared, so only the torch side
+    can differ (two envs stepped side by side would also differ by MuJoCo Warp's float atomics, and chaotic
+    random-action rollouts amplify those)."""
+
+    def __init__(self, env):
+        self.env, self.graphed, self.compared = env, env._post_physics_graph, 0
+
+    def tensors(self) -> dict[str, torch.Tensor]:
+        env = self.env
+        return {**{k: v for k, v in vars(env).items() if isinstance(v, torch.Tensor)},
+                **{f"episode_sums.{k}": v for k, v in env.episode_sums.items()}}
+
+    def __call__(self) -> torch.Tensor:
+        env = self.env
+        before = self.tensors()
+        saved = {k: v.clone() for k, v in before.items()}
+        rewards = self.graphed().clone()
+        if not self.graphed.captured:
+            return rewards
+        graph_refs = self.tensors()
+        graph_values = {k: v.clone() for k, v in graph_refs.items()}
+        for k, v in before.items():  # undo the replay's in-place updates, then run the eager code on that state
+            if graph_refs[k] is v and not torch.equal(v, saved[k]):
+                v.copy_(saved[k])
+        eager_rewards = env._post_physics()
+        eager = self.tensors()
+        torch.testing.assert_close(rewards, eager_rewards, atol=1e-6, rtol=1e-6)
+        assert graph_values.keys() == eager.keys()
+        for k, value in eager.items():
+            torch.testing.assert_close(graph_values[k], value, atol=1e-6, rtol=1e-6, equal_nan=True, msg=k)
+        for k, ref in graph_refs.items():  # the env reads the graph's outputs again, holding these values
+            if not torch.equal(ref, graph_values[k]):
+                ref.copy_(graph_values[k])
+            if k.startswith("episode_sums."):
+                env.episode_sums[k.removeprefix("episode_sums.")] = ref
+            else:
+                setattr(env, k, ref)
+        self.compared += 1
+        return rewards
+
+
 @pytest.mark.parametrize("task", ["tron1_flat", "tron1_rough"])
 def test_captured_torch_step_matches_eager(task):
-    """The post-physics torch code replayed as a CUDA graph gives what the eager code gives, resets included."""
-    envs = [tron1_env.make(task, num_envs=64, device="cuda", **{"sim.capture_torch": capture}) for capture in (True, False)]
-    for env in envs:  # bitwise reproducible physics (no float atomics), so that only the torch side can differ
-        env.sim.model.opt.deterministic = mjw.DeterminismType.ALL
+    """The post-physics torch code replayed as a CUDA graph gives what the eager code gives on the same state, over
+    steps with falls and resets (large random actions), pushes and domain randomization on tron1_rough."""
+    env = tron1_env.make(task, num_envs=64, device="cuda")
+    checked = env._post_physics_graph = EagerCheckedGraph(env)
     actions = torch.randn(40, 64, 8, device="cuda", generator=torch.Generator("cuda").manual_seed(0))
     with torch.inference_mode():
         for step_actions in actions:
-            results = [env.step(2.0 * step_actions) for env in envs]  # large actions: falls and resets
-            (obs_g, rew_g, done_g, extras_g), (obs_e, rew_e, done_e, extras_e) = results
-            torch.testing.assert_close(rew_g, rew_e, atol=1e-5, rtol=1e-5)
-            assert torch.equal(done_g, done_e) and torch.equal(extras_g["time_outs"], extras_e["time_outs"])
-            for key in obs_e.keys():
-                torch.testing.assert_close(obs_g[key], obs_e[key], atol=1e-4, rtol=1e-4)
-            for key, value in extras_e["episode"].items():
-                torch.testing.assert_close(extras_g["episode"][key], value, atol=1e-4, rtol=1e-4, msg=key)
-    assert envs[0]._post_physics_graph.captured and not envs[1]._post_physics_graph.captured
-    assert int(envs[0].episode_length_buf.min()) < 30, "no env was reset: the reset path was not exercised"
+            env.step(2.0 * step_actions)
+    assert checked.graphed.captured and checked.compared == 40 - checked.graphed.eager_calls
+    assert int(env.episode_length_buf.min()) < 30, "no env was reset: the reset path was not exercised"
