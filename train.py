@@ -25,9 +25,12 @@ learning rate), not the iteration count nor the episode statistics."""
 
 def resume_source(args):
     """``(base config, checkpoint)``: ``--config`` and no checkpoint, or with ``--resume`` the checkpoint to load
-    and (unless ``--config`` is given) its run's ``config.yaml``."""
+    and (unless ``--config`` is given) its run's ``config.yaml``, or the config a checkpoint file holds (``--load_run
+    resources/policies/<file>.pt``: a run continued on a machine that kept nothing but that file)."""
     from tron1_env.utils.config import ConfigError
 
+    from barlowwalk.checkpoint import read_checkpoint
+    from barlowwalk.loading import saved_config
     from barlowwalk.run_config import DEFAULT_TASK, task_of
     from barlowwalk.run_dir import CONFIG_FILE, find_checkpoint, find_run
 
@@ -35,6 +38,12 @@ def resume_source(args):
         if args.load_run is not None or args.checkpoint is not None:
             raise ConfigError("--load_run and --checkpoint choose what --resume continues from: add --resume.")
         return args.config, None
+    if args.load_run is not None and Path(args.load_run).is_file():
+        if args.checkpoint is not None:
+            raise ConfigError("--checkpoint picks an iteration of a run directory; --load_run already names the "
+                              f"checkpoint file {args.load_run}: drop --checkpoint.")
+        checkpoint = Path(args.load_run)
+        return args.config or saved_config(checkpoint, read_checkpoint(checkpoint)), checkpoint
     task = args.task or (task_of(args.config) if args.config else DEFAULT_TASK)
     run_dir = find_run(args.log_root, task, args.load_run)
     checkpoint = find_checkpoint(run_dir, args.checkpoint)

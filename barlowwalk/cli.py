@@ -31,7 +31,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, help="seed of the env and of torch (env.seed and train.seed)")
     parser.add_argument("--device", help="torch/warp device, e.g. cuda:0 or cpu (default: the first GPU, else cpu)")
     parser.add_argument("--log_root", default="logs", help="root of the run directories (default: logs)")
-    parser.add_argument("--load_run", help="run to load: directory name, path, run name, or -1 for the newest")
+    parser.add_argument("--load_run", help="run to load: directory name, path, run name, -1 for the newest, "
+                        "or a checkpoint file (train.py --resume: continue from it with the config it holds)")
     parser.add_argument("--checkpoint", type=int, help="iteration of the checkpoint to load (default: the latest)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
     parser.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE",

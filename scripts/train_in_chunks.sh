@@ -4,6 +4,9 @@
 # newest run of the task under LOG_ROOT. The curves of the chunks join up: python -m barlowwalk.curves <runs...>
 #
 #   scripts/train_in_chunks.sh SECONDS LOG_ROOT [train.py options, e.g. --task tron1_flat --set train.save_interval=25]
+#
+# START_FROM=CHECKPOINT (a file, e.g. resources/policies/tron1_rough_barlow.pt): where LOG_ROOT holds no run of the
+# task yet (a fresh machine), the first chunk resumes that checkpoint, with the config it holds.
 set -euo pipefail
 if (( $# < 2 )); then
   echo "usage: $0 SECONDS LOG_ROOT [train.py options]" >&2
@@ -18,6 +21,8 @@ done
 resume=()
 if compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
   resume=(--resume --load_run -1)
+elif [[ -n "${START_FROM:-}" ]]; then
+  resume=(--resume --load_run "$(realpath "$START_FROM")")
 fi
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 status=0

@@ -8,7 +8,9 @@ of the same config machinery.
 from __future__ import annotations
 
 import importlib.util
+import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -328,6 +330,22 @@ def test_play_policy_file_outside_a_run_directory(trained, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "Evaluation: 2 envs x 5 steps" in out and "distance" in out
     assert (policy.parent / "exported" / "policy.onnx").is_file()
+
+
+def test_train_in_chunks_starts_from_a_checkpoint_file(trained, tmp_path):
+    """A fresh machine with only a committed checkpoint (no run directory): START_FROM resumes it, with the config
+    the file holds, at the iteration after its own."""
+    _, first_run, _ = trained
+    policy = tmp_path / "policies" / "tron1_flat_barlow.pt"
+    policy.parent.mkdir()
+    shutil.copy(first_run / "model_1.pt", policy)
+    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path / "runs"), "--max_iterations", "1"]
+    proc = subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900,
+                          env={**os.environ, "START_FROM": str(policy)})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"Resuming {policy} at iteration 2," in proc.stdout
+    (run,) = (tmp_path / "runs" / "tron1_flat").iterdir()
+    assert (run / "model_2.pt").is_file() and yaml.safe_load((run / "config.yaml").read_text())["env"]["num_envs"] == 8
 
 
 def test_train_in_chunks_resumes_the_newest_run(tmp_path):
