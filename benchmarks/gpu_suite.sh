@@ -2,22 +2,28 @@
 # The GPU measurements of docs/benchmarks.md in one 10-minute call, on a GPU machine with the stack installed (see
 # ../shared/device/README.md), from the repository root:  bash benchmarks/gpu_suite.sh
 # Results land in $OUT (default /tmp/bench). Each step has its own time limit (together under 570 s, the first
-# kernel compile included), so one failure or a slow step leaves the rest.
+# kernel compile included), so one failure or a slow step leaves the rest. The solver sweep, the 1024/8192-env
+# throughput and the mini-batch generator were measured on 2026-12-16 (docs/benchmarks.md) and are not repeated.
 set -u
 OUT=${OUT:-/tmp/bench}
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
+WHOLE_STEP=env.sim.capture_resets=true
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$OUT/gpu.txt"
 date -u +%FT%TZ | tee -a "$OUT/gpu.txt"
 git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
-timeout 170 python -m pytest -q tests/test_env_cuda.py tests/test_barlow_cuda.py tests/test_device_and_sampling.py \
+timeout 190 python -m pytest -q tests/test_env_cuda.py tests/test_barlow_cuda.py tests/test_device_and_sampling.py \
   2>&1 | tee "$OUT/cuda_tests.log"
 cd benchmarks
-timeout 100 python step_profile.py --task tron1_flat --num_envs 4096 2>&1 | tee "$OUT/step_flat.log"
-timeout 150 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile 2>&1 \
-  | tee "$OUT/step_rough.log"
-timeout 50 python env_throughput.py --task tron1_flat --num_envs 1024 8192 --steps 200 --device cuda:0 2>&1 \
-  | tee "$OUT/env_flat.log"
-timeout 80 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 5 --warmup 2 \
-  --device cuda:0 2>&1 | tee "$OUT/train_flat.log"
-timeout 20 python minibatch_generator.py --num_envs 4096 --device cuda:0 2>&1 | tee "$OUT/minibatch.log"
+for sets in "" "--set $WHOLE_STEP"; do
+  # shellcheck disable=SC2086 # $sets is empty or two words
+  timeout 70 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile $sets 2>&1 \
+    | tee -a "$OUT/step_flat.log"
+done
+timeout 130 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile --set "$WHOLE_STEP" \
+  2>&1 | tee "$OUT/step_rough.log"
+for sets in "" "--set $WHOLE_STEP"; do
+  # shellcheck disable=SC2086
+  timeout 50 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 --warmup 1 \
+    --env_steps 100 --device cuda:0 $sets 2>&1 | tee -a "$OUT/train_flat.log"
+done

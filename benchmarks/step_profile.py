@@ -1,6 +1,7 @@
 """Where the time of one env step goes on a GPU, and what the physics solver's iterations buy.
 
-    python benchmarks/step_profile.py --task tron1_flat --num_envs 4096     # JSON lines; also $OUT/step_profile.json
+    python benchmarks/step_profile.py --task tron1_flat --num_envs 4096     # JSON lines; also $OUT/step_profile_*.json
+    python benchmarks/step_profile.py --sections split profile --set env.sim.capture_resets=true
 
 Sections (each one JSON line):
 - ``split``: milliseconds per policy step of ``env.step`` (random actions) and of the physics alone
@@ -28,6 +29,8 @@ from torch.autograd import DeviceType
 from torch.profiler import ProfilerActivity, profile
 
 import tron1_env
+from barlowwalk.cli import SET_HELP
+from barlowwalk.run_config import parse_set
 from env_throughput import time_steps  # this folder is on sys.path when run as a script
 
 OUT = os.environ.get("OUT", "/tmp")
@@ -142,9 +145,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--device", default="cuda:0")
     parser.add_argument("--sections", nargs="+", default=["split", "profile", "solver"])
+    parser.add_argument("--set", action="append", default=[], metavar="env.KEY=VALUE", help=SET_HELP)
     args = parser.parse_args()
-    env = tron1_env.make(args.task, num_envs=args.num_envs, device=args.device)
-    result = {"task": args.task, "num_envs": args.num_envs, "device": str(env.device),
+    overrides = parse_set(args.set)["env"]
+    env = tron1_env.make(args.task, num_envs=args.num_envs, device=args.device, **overrides)
+    result = {"task": args.task, "num_envs": args.num_envs, "device": str(env.device), "sets": args.set,
               "gpu": torch.cuda.get_device_name() if env.device.type == "cuda" else None}
     sections = {
         "split": lambda: split(env, args.steps),
@@ -159,7 +164,8 @@ def main() -> None:
             result[name] = f"ERROR {type(error).__name__}: {error}"
         result[f"{name}_wall_s"] = round(time.time() - start, 1)
         print(json.dumps({name: result[name]}), flush=True)
-    with open(f"{OUT}/step_profile_{args.task}.json", "w") as f:
+    tag = "".join(f"_{text.rsplit('.', 1)[-1]}" for text in args.set)  # e.g. _capture_resets=true
+    with open(f"{OUT}/step_profile_{args.task}{tag}.json", "w") as f:
         json.dump(result, f, indent=1)
 
 

@@ -1,6 +1,7 @@
 """End-to-end training throughput next to physics-only throughput, in one process.
 
     python benchmarks/train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 20
+    python benchmarks/train_throughput.py ... --set env.sim.capture_resets=true   # any config override
 
 Prints one JSON line per measurement:
 - ``env``: policy steps per second of the env alone with random actions (``env_throughput.measure``);
@@ -17,7 +18,8 @@ import time
 
 import torch
 import tron1_env
-from barlowwalk.run_config import resolve
+from barlowwalk.cli import SET_HELP
+from barlowwalk.run_config import parse_set, resolve
 from barlowwalk.runner import BarlowRunner
 from env_throughput import measure  # this folder is on sys.path when run as a script
 
@@ -38,8 +40,8 @@ class _TimedRunner(BarlowRunner):
 
 
 def train_throughput(task: str, algo: str, num_envs: int, iterations: int, warmup: int, device: str,
-                     profile: bool = False) -> dict:
-    run = resolve(task=task, algo=algo, flags={"env.num_envs": num_envs})
+                     profile: bool = False, sets: list[str] | None = None) -> dict:
+    run = resolve(task=task, algo=algo, sets=sets, flags={"env.num_envs": num_envs})
     runner = _TimedRunner.build(run, device)  # no log dir: nothing is written
     env, cfg = runner.env, runner.cfg
     runner.learn(warmup)
@@ -82,11 +84,12 @@ def main() -> None:
     parser.add_argument("--env_steps", type=int, default=200)
     parser.add_argument("--device", default=tron1_env.registry.default_device())
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
     args = parser.parse_args()
-    physics = measure(args.task, args.num_envs, args.env_steps, args.device)
+    physics = measure(args.task, args.num_envs, args.env_steps, args.device, **parse_set(args.set)["env"])
     print(json.dumps({"env": physics}))
     train = train_throughput(args.task, args.algo, args.num_envs, args.iterations, args.warmup, args.device,
-                             args.profile)
+                             args.profile, args.set)
     print(json.dumps({"train": train}))
     print(json.dumps({"train_over_env": train["env_steps_per_s"] / physics["policy_steps_per_s"]}))
 

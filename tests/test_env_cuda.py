@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+import warp as wp
 from torch.utils.tensorboard import SummaryWriter
 
 import tron1_env
@@ -58,58 +59,114 @@ def test_rollout_loop_has_no_host_sync(tmp_path):
     assert int(runner.logger._ended) > 0, "no episode ended: the reset path was not exercised"
 
 
+def leaves(tree, prefix: str = "out") -> dict[str, torch.Tensor]:
+    """The tensors of a nest of tuples, dicts and TensorDicts, by path."""
+    if isinstance(tree, torch.Tensor):
+        return {prefix: tree}
+    items = enumerate(tree) if isinstance(tree, (tuple, list)) else tree.items()
+    return {path: leaf for key, value in items for path, leaf in leaves(value, f"{prefix}.{key}").items()}
+
+
+def warp_arrays(data, prefix: str = "data") -> dict[str, torch.Tensor]:
+    """Torch views of every Warp array of MuJoCo Warp's ``Data`` (contacts and constraints included)."""
+    found = {}
+    for name, value in vars(data).items():
+        if isinstance(value, wp.array):
+            if value.size > 0:
+                found[f"{prefix}.{name}"] = wp.to_torch(value)
+        elif hasattr(value, "__dict__"):
+            found.update(warp_arrays(value, f"{prefix}.{name}"))
+    return found
+
+
 class EagerCheckedGraph:
-    """An env's post-physics CUDA graph that, at every replay, runs the eager code on the same state as well and
-    compares the two: every tensor the step leaves, and the rewards. The physics is shared, so only the torch side
-    can differ (two envs stepped side by side would also differ by MuJoCo Warp's float atomics, and chaotic
-    random-action rollouts amplify those)."""
+    """One of an env's CUDA graphs (``graph_name``) that, at every replay, runs its eager code on the same state as
+    well, random generator included, and compares the two: the outputs, every tensor of the env and of its parts
+    (curricula, randomizer, simulation) and every array of the simulation's data. The physics is shared, so only
+    the captured code can differ (two envs stepped side by side would also differ by MuJoCo Warp's float atomics,
+    and chaotic random-action rollouts amplify those)."""
 
-    def __init__(self, env):
-        self.env, self.graphed, self.compared = env, env._post_physics_graph, 0
+    def __init__(self, env, graph_name: str, eager):
+        self.env, self.eager, self.compared = env, eager, 0
+        self.graphed = getattr(env, graph_name)
+        self.warp = warp_arrays(env.sim.data)
+        setattr(env, graph_name, self)
 
-    def tensors(self) -> dict[str, torch.Tensor]:
+    @property
+    def captured(self) -> bool:
+        return self.graphed.captured
+
+    def containers(self) -> dict[str, object]:
         env = self.env
-        return {**{k: v for k, v in vars(env).items() if isinstance(v, torch.Tensor)},
-                **{f"episode_sums.{k}": v for k, v in env.episode_sums.items()}}
+        found = {"env": env, "episode_sums": env.episode_sums, "last_episode_sums": env.last_episode_sums,
+                 "sim": env.sim, "model_views": env.sim.model_views}
+        for name in ("terrain_curriculum", "command_curriculum", "domain_rand", "pusher"):
+            if getattr(env, name, None) is not None:
+                found[name] = getattr(env, name)
+        return found
 
-    def __call__(self) -> torch.Tensor:
+    def tensors(self) -> dict[tuple[str, str], torch.Tensor]:
+        found = {("warp", name): view for name, view in self.warp.items()}
+        for label, container in self.containers().items():
+            items = container.items() if isinstance(container, dict) else vars(container).items()
+            found.update({(label, name): v for name, v in items if isinstance(v, torch.Tensor)})
+        return found
+
+    def bind(self, key: tuple[str, str], tensor: torch.Tensor) -> None:
+        label, name = key
+        if label != "warp":
+            container = self.containers()[label]
+            if isinstance(container, dict):
+                container[name] = tensor
+            else:
+                setattr(container, name, tensor)
+
+    def __call__(self):
         env = self.env
         before = self.tensors()
         saved = {k: v.clone() for k, v in before.items()}
-        rewards = self.graphed().clone()
+        rng = env.generator.get_state()
+        out = self.graphed()
         if not self.graphed.captured:
-            return rewards
+            return out
+        out_graph = {k: v.clone() for k, v in leaves(out).items()}
         graph_refs = self.tensors()
         graph_values = {k: v.clone() for k, v in graph_refs.items()}
         for k, v in before.items():  # undo the replay's in-place updates, then run the eager code on that state
-            if graph_refs[k] is v and not torch.equal(v, saved[k]):
+            if graph_refs.get(k) is v and not torch.equal(v, saved[k]):
                 v.copy_(saved[k])
-        eager_rewards = env._post_physics()
+        env.generator.set_state(rng)
+        out_eager = leaves(self.eager())
+        assert out_graph.keys() == out_eager.keys()
+        for k, value in out_eager.items():
+            torch.testing.assert_close(out_graph[k], value, atol=1e-6, rtol=1e-6, equal_nan=True, msg=k)
         eager = self.tensors()
-        torch.testing.assert_close(rewards, eager_rewards, atol=1e-6, rtol=1e-6)
         assert graph_values.keys() == eager.keys()
         for k, value in eager.items():
-            torch.testing.assert_close(graph_values[k], value, atol=1e-6, rtol=1e-6, equal_nan=True, msg=k)
-        for k, ref in graph_refs.items():  # the env reads the graph's outputs again, holding these values
+            torch.testing.assert_close(graph_values[k], value, atol=1e-6, rtol=1e-6, equal_nan=True, msg=str(k))
+        for k, ref in graph_refs.items():  # the env reads the graph's tensors again, holding these values
             if not torch.equal(ref, graph_values[k]):
                 ref.copy_(graph_values[k])
-            if k.startswith("episode_sums."):
-                env.episode_sums[k.removeprefix("episode_sums.")] = ref
-            else:
-                setattr(env, k, ref)
+            self.bind(k, ref)
         self.compared += 1
-        return rewards
+        return out
 
 
 @pytest.mark.parametrize("task", ["tron1_flat", "tron1_rough"])
-def test_captured_torch_step_matches_eager(task):
-    """The post-physics torch code replayed as a CUDA graph gives what the eager code gives on the same state, over
-    steps with falls and resets (large random actions), pushes and domain randomization on tron1_rough."""
-    env = tron1_env.make(task, num_envs=64, device="cuda")
-    checked = env._post_physics_graph = EagerCheckedGraph(env)
+@pytest.mark.parametrize("resets", [False, True], ids=["post_physics", "whole_step"])
+def test_captured_step_matches_eager(task, resets):
+    """The torch code after the physics replayed as a CUDA graph (post-physics only: the default; with
+    ``sim.capture_resets``: also the logging, the resets with Warp's reset kernels, the commands and the
+    observations) gives what the eager code gives on the same state, over steps with falls and resets (large random
+    actions), and with pushes, domain randomization and the curricula on tron1_rough."""
+    env = tron1_env.make(task, num_envs=64, device="cuda", **{"sim.capture_resets": resets})
+    name, eager = ("_after_physics_graph", env._after_physics) if resets else ("_post_physics_graph", env._post_physics)
+    checked = EagerCheckedGraph(env, name, eager)
     actions = torch.randn(40, 64, 8, device="cuda", generator=torch.Generator("cuda").manual_seed(0))
     with torch.inference_mode():
         for step_actions in actions:
-            env.step(2.0 * step_actions)
-    assert checked.graphed.captured and checked.compared == 40 - checked.graphed.eager_calls
+            obs, rewards, dones, extras = env.step(2.0 * step_actions)
+            assert torch.isfinite(rewards).all() and obs["policy"].shape[0] == 64
+    assert checked.graphed.captured, "no CUDA graph was captured (a warning says why)"
+    assert checked.compared == 40 - checked.graphed.eager_calls
     assert int(env.episode_length_buf.min()) < 30, "no env was reset: the reset path was not exercised"

@@ -252,10 +252,13 @@ class CommandCurriculum:
         self.limit_highs = torch.tensor([r[1] for r in limits], device=device)
         self.step = torch.tensor(cfg.step, device=device)
 
-    def update(self, tracking: torch.Tensor) -> None:
+    def update(self, tracking: torch.Tensor, when: torch.Tensor | None = None) -> None:
         """Widen the range of each command whose ``tracking`` [3] (mean tracking reward per second over its
-        weight, for vx, vy, yaw rate) exceeds the threshold. Ranges never narrow."""
+        weight, for vx, vy, yaw rate) exceeds the threshold; with ``when`` [] (bool), only if it holds (a device-side
+        condition, for CUDA graphs). Ranges never narrow."""
         good = tracking > self.cfg.threshold
+        if when is not None:
+            good &= when
         lows = torch.minimum(self.lows, torch.maximum(self.lows - self.step, self.limit_lows))
         highs = torch.maximum(self.highs, torch.minimum(self.highs + self.step, self.limit_highs))
         self.lows.copy_(torch.where(good, lows, self.lows))

@@ -59,10 +59,13 @@ class LeggedRobot(VecEnv):
         self._find_indices(mjm)
         self._init_buffers()
         self._prepare_rewards()
-        self._post_physics_graph = GraphedCall(self._post_physics, self.device, cfg.sim.capture_torch)
+        capture, whole_step = cfg.sim.capture_torch, cfg.sim.capture_torch and cfg.sim.capture_resets
+        whole_step = whole_step and self._resets_capturable()
+        self._post_physics_graph = GraphedCall(self._post_physics, self.device, capture and not whole_step)
+        self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
+                                                generators=(self.generator,))
         self._set_gains()
-        self._reset(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
-        self.obs = self._compute_observations(torch.ones_like(self.reset_buf))
+        self._reset_everyone()
 
     # ------------------------------------------------------------------------------------------------
     # Construction
@@ -249,15 +252,12 @@ class LeggedRobot(VecEnv):
         self.sim.ctrl.copy_(self.default_joint_pos + self.cfg.robot.action_scale * self.actions)
         self._pre_physics_step()
         self.sim.step()
-        rewards = self._post_physics_graph().clone()
-        dones = self.reset_buf.clone()
-        time_outs = self.time_out_buf.clone()
-        extras = {"time_outs": time_outs, "episode": self._episode_log(dones)}
-        self._reset(dones)  # also draws the reset envs' first command
-        resample_steps = max(1, round(self.cfg.commands.resampling_time / self.dt))
-        self._resample_commands((self.episode_length_buf % resample_steps == 0) & (self.episode_length_buf > 0))
-        self.obs = self._compute_observations(dones)
-        return self.obs, rewards, dones, extras
+        obs, rewards, dones, time_outs, episode = self._after_physics_graph()
+        if self._after_physics_graph.captured:  # the graph's memory, which its next replay overwrites
+            obs, rewards, dones, time_outs = obs.clone(), rewards.clone(), dones.clone(), time_outs.clone()
+            episode = {name: value.clone() for name, value in episode.items()}
+        self.obs = obs
+        return obs, rewards, dones, {"time_outs": time_outs, "episode": episode}
 
     @property
     def episode_length_buf(self) -> torch.Tensor:
@@ -268,6 +268,24 @@ class LeggedRobot(VecEnv):
     def episode_length_buf(self, value: torch.Tensor) -> None:
         # In place (rsl-rl assigns it for init_at_random_ep_len): the captured graph of a step reads this tensor.
         self._episode_length.copy_(value)
+
+    def _after_physics(self) -> tuple[TensorDict, torch.Tensor, torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
+        """Everything of a step after the physics: ``(obs, rewards [N], dones [N], time_outs [N], episode log)``.
+        With ``sim.capture_resets`` it is replayed as one CUDA graph (the contract of :meth:`_post_physics` then
+        holds for the resets and observations too, and their random draws use ``self.generator``)."""
+        rewards = self._post_physics_graph().clone()
+        dones = self.reset_buf.clone()
+        time_outs = self.time_out_buf.clone()
+        episode = self._episode_log(dones)
+        self._reset(dones)  # also draws the reset envs' first command
+        resample_steps = max(1, round(self.cfg.commands.resampling_time / self.dt))
+        self._resample_commands((self.episode_length_buf % resample_steps == 0) & (self.episode_length_buf > 0))
+        return self._compute_observations(dones), rewards, dones, time_outs, episode
+
+    def _resets_capturable(self) -> bool:
+        """Whether the resets keep the CUDA-graph contract (``sim.capture_resets``); a task whose resets launch
+        other graphs or branch on the host says no, and its steps after the physics run eagerly."""
+        return True
 
     def _post_physics(self) -> torch.Tensor:
         """Everything of a step between the physics and the resets, as pure torch without host synchronisation:
@@ -421,6 +439,12 @@ class LeggedRobot(VecEnv):
         """Continue the curricula of :meth:`curriculum_state`; none here."""
 
     # Hooks for tasks (no-ops here; see tron1_env/tasks/rough.py).
+    def _reset_everyone(self) -> None:
+        """Start a new episode in every env now (outside :meth:`step`), with its observations."""
+        everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+        self._reset(everyone)
+        self.obs = self._compute_observations(everyone)
+
     def _pre_physics_step(self) -> None:
         """Called in :meth:`step` after the PD targets are set, right before the physics (e.g. pushes)."""
 
@@ -500,11 +524,11 @@ class LeggedRobot(VecEnv):
         policy = (frame + noise)[:, 3:].clamp(-clip, clip)
         shifted = torch.cat([self.policy_frames[:, 1:], policy.unsqueeze(1)], dim=1)
         repeated = policy.unsqueeze(1).expand_as(shifted)
-        self.policy_frames = torch.where(reset.view(-1, 1, 1), repeated, shifted)
+        self.policy_frames.copy_(torch.where(reset.view(-1, 1, 1), repeated, shifted))  # in place: a graph reads it
 
         def window(length: int, end: int) -> torch.Tensor:
             stop = self.num_frames - end
-            return self.policy_frames[:, stop - length : stop].reshape(self.num_envs, -1)
+            return self.policy_frames[:, stop - length : stop].reshape(self.num_envs, -1).clone()  # not a view
 
         groups = {
             "policy": policy,

@@ -68,13 +68,28 @@ class LeggedRobotRough(LeggedRobot):
             self.command_curriculum = CommandCurriculum(commands, cfg.commands, self.device)
             interval_s = commands.update_interval_s or cfg.episode_length_s
             self.command_curriculum_interval = max(1, round(interval_s / self.dt))
-        self.common_step_counter = 0
+        self._step_counter = torch.zeros((), dtype=torch.long, device=self.device)
 
     # ------------------------------------------------------------------------------------------------
     # Hooks
     # ------------------------------------------------------------------------------------------------
+    @property
+    def common_step_counter(self) -> torch.Tensor:
+        """[] (long) policy steps since the env was built (legged_gym's name), on the device."""
+        return self._step_counter
+
+    @common_step_counter.setter
+    def common_step_counter(self, value: int | torch.Tensor) -> None:
+        self._step_counter.fill_(value)  # in place: the captured step reads this tensor
+
+    def _resets_capturable(self) -> bool:
+        # Mass properties drawn at every reset recompute MuJoCo Warp's constants with a graph of their own.
+        randomizer = DomainRandomizer
+        masses_at_reset = self.cfg.domain_rand.mass_resampling == "reset"
+        return not (masses_at_reset and randomizer.active_terms(self.cfg.domain_rand) & randomizer.MASS_TERMS)
+
     def _pre_physics_step(self) -> None:
-        self.common_step_counter += 1
+        self._step_counter += 1
         if self.pusher is not None:
             self.pusher.push(self.sim.qvel, self.episode_length_buf)
         if self.terrain_curriculum is not None:
@@ -87,9 +102,10 @@ class LeggedRobotRough(LeggedRobot):
             fell = mask & ~self.time_out_buf
             self.terrain_curriculum.update(ended, self.sim.qpos[:, 0:2], self.commands[:, 0:2], fell)
             self.env_origins.copy_(self.terrain_curriculum.env_origins())
-        counter = self.common_step_counter
-        if self.command_curriculum is not None and counter > 0 and counter % self.command_curriculum_interval == 0:
-            self.command_curriculum.update(self._tracking_fraction())
+        if self.command_curriculum is not None:
+            counter = self._step_counter
+            due = (counter > 0) & (counter % self.command_curriculum_interval == 0)
+            self.command_curriculum.update(self._tracking_fraction(), when=due)
 
     def _after_reset(self, mask: torch.Tensor) -> None:
         """The terrain curriculum's start points, and new physical parameters for the new episodes (gains for every
@@ -141,9 +157,7 @@ class LeggedRobotRough(LeggedRobot):
             self.terrain_curriculum.load_state_dict(state["terrain"])
             self.env_origins.copy_(self.terrain_curriculum.env_origins())
             self.episode_length_buf.zero_()  # no finished episodes: the reset below judges none
-            everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
-            self._reset(everyone)
-            self.obs = self._compute_observations(everyone)
+            self._reset_everyone()
 
     # ------------------------------------------------------------------------------------------------
     def place_on_tiles(self, levels: torch.Tensor, cols: torch.Tensor) -> None:
@@ -156,9 +170,8 @@ class LeggedRobotRough(LeggedRobot):
             raise ConfigError("place_on_tiles: set 'curriculum.terrain.enabled' to false, or the terrain curriculum "
                               "moves the robots off their tiles.")
         self.terrain_curriculum.place(levels.to(self.device), cols.to(self.device))
-        everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
-        self._reset(everyone)
-        self.obs = self._compute_observations(everyone)
+        self._after_physics_graph.reset()  # place() rebuilt the per-type weights that the episode log reads
+        self._reset_everyone()
 
     def _tracking_fraction(self) -> torch.Tensor:
         """[3] mean tracking reward per second of the envs' last finished episodes over its weight, for the
