@@ -6,7 +6,8 @@
 
 Reads the TensorBoard scalars rsl-rl writes every iteration. Runs are merged by iteration (a later run wins where
 two overlap, as a resumed run continues the numbering). Wall-clock time is the sum of the iterations' collection
-and learning times, so the pauses between resumed runs do not count.
+and learning times, so the pauses between resumed runs do not count. A run with a terrain curriculum gets a panel
+of its mean terrain level and a table of the training minutes and env steps it took to reach each level.
 
 With ``--run LABEL=DIRS`` (repeatable; DIRS a comma-separated chain of resumed run directories) the runs are
 compared on one figure: mean reward, episode length, the two tracking errors and, where logged, the mean terrain
@@ -27,6 +28,7 @@ TAGS = {
     "terrain_level": "Curriculum/terrain_level",
     "collection_time": "Perf/collection_time",
     "learning_time": "Perf/learning_time",
+    "fps": "Perf/total_fps",
 }
 
 
@@ -58,8 +60,46 @@ def wall_clock_minutes(curves: dict[str, dict[int, float]]) -> dict[int, float]:
     return minutes
 
 
+def env_steps(curves: dict[str, dict[int, float]]) -> dict[int, float]:
+    """{iteration: env steps up to the end of that iteration} (rsl-rl's ``Perf/total_fps`` is the iteration's steps
+    over its collection and learning time)."""
+    total, steps = 0.0, {}
+    for it in sorted(curves["fps"]):
+        total += curves["fps"][it] * (curves["collection_time"].get(it, 0.0) + curves["learning_time"].get(it, 0.0))
+        steps[it] = total
+    return steps
+
+
+def level_milestones(curves: dict[str, dict[int, float]]) -> list[tuple[int, int, float, float]]:
+    """``(level, iteration, training minutes, env steps)`` for each whole level from 1 up: the first iteration from
+    which the mean terrain level stayed at or above it to the end of the run. (A first crossing would count the
+    random start levels, which an untrained policy loses in its first iterations.)"""
+    minutes, steps = wall_clock_minutes(curves), env_steps(curves)
+    points = sorted(curves["terrain_level"].items())
+    found, level = [], 1
+    for index, (it, _) in enumerate(points):
+        held = min(value for _, value in points[index:])
+        while held >= level:
+            found.append((level, it, minutes.get(it, float("nan")), steps.get(it, float("nan"))))
+            level += 1
+    return found
+
+
+def format_milestones(curves: dict[str, dict[int, float]]) -> str:
+    """Markdown table of :func:`level_milestones`, with the highest mean level reached."""
+    levels = curves["terrain_level"]
+    best = max(levels, key=levels.get)
+    lines = [f"Mean terrain level: {levels[max(levels)]:.2f} at the last iteration, highest {levels[best]:.2f} "
+             f"(iteration {best}).", "", "| mean level held from | iteration | training minutes | env steps |",
+             "|---|---|---|---|"]
+    for level, it, minutes, steps in level_milestones(curves):
+        lines.append(f"| {level} | {it} | {minutes:.1f} | {steps / 1e6:.1f} M |")
+    return "\n".join(lines)
+
+
 def plot(curves: dict[str, dict[int, float]], out: str | Path, title: str = "") -> None:
-    """Reward, episode length and tracking errors against the iteration, with training minutes on top."""
+    """Reward, episode length, tracking errors and (where logged) the mean terrain level against the iteration, with
+    training minutes on top."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,6 +108,8 @@ def plot(curves: dict[str, dict[int, float]], out: str | Path, title: str = "") 
     minutes = wall_clock_minutes(curves)
     panels = [("reward", "mean episode return"), ("episode_length", "mean episode length (steps)"),
               (("lin_vel_error", "ang_vel_error"), "tracking error")]
+    if curves["terrain_level"]:
+        panels.append(("terrain_level", "mean terrain level"))
     figure, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 3.6), constrained_layout=True)
     for axis, (names, label) in zip(axes, panels):
         for name in (names,) if isinstance(names, str) else names:
@@ -220,6 +262,8 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{len(minutes)} iterations, last {last}: reward {curves['reward'][last]:.2f}, "
               f"episode length {curves['episode_length'].get(last, float('nan')):.1f}, "
               f"{minutes.get(last, float('nan')):.1f} training minutes. Wrote {args.out}")
+    if curves["terrain_level"]:
+        print(format_milestones(curves))
 
 
 def format_comparison(bands: dict[str, dict[str, tuple]], seeds: dict[str, int]) -> str:
