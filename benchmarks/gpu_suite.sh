@@ -22,7 +22,7 @@ for sets in "" "--set $WHOLE_STEP"; do
 done
 timeout 130 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile --set "$WHOLE_STEP" \
   2>&1 | tee "$OUT/step_rough.log"
-for sets in "" "--set $WHOLE_STEP"; do
+for sets in "--profile" "--set $WHOLE_STEP"; do  # the profile's table: where the learning time goes
   # shellcheck disable=SC2086
   timeout 50 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 --warmup 1 \
     --env_steps 100 --device cuda:0 $sets 2>&1 | tee -a "$OUT/train_flat.log"
