@@ -438,13 +438,13 @@ class LeggedRobot(VecEnv):
     def load_curriculum_state(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
         """Continue the curricula of :meth:`curriculum_state`; none here."""
 
-    # Hooks for tasks (no-ops here; see tron1_env/tasks/rough.py).
     def _reset_everyone(self) -> None:
         """Start a new episode in every env now (outside :meth:`step`), with its observations."""
         everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
         self._reset(everyone)
         self.obs = self._compute_observations(everyone)
 
+    # Hooks for tasks (no-ops here; see tron1_env/tasks/rough.py).
     def _pre_physics_step(self) -> None:
         """Called in :meth:`step` after the PD targets are set, right before the physics (e.g. pushes)."""
 

@@ -84,9 +84,7 @@ class LeggedRobotRough(LeggedRobot):
 
     def _resets_capturable(self) -> bool:
         # Mass properties drawn at every reset recompute MuJoCo Warp's constants with a graph of their own.
-        randomizer = DomainRandomizer
-        masses_at_reset = self.cfg.domain_rand.mass_resampling == "reset"
-        return not (masses_at_reset and randomizer.active_terms(self.cfg.domain_rand) & randomizer.MASS_TERMS)
+        return not (self.cfg.domain_rand.mass_resampling == "reset" and self.domain_rand.changes_masses)
 
     def _pre_physics_step(self) -> None:
         self._step_counter += 1
@@ -155,7 +153,6 @@ class LeggedRobotRough(LeggedRobot):
             self.command_curriculum.load_state_dict(state["commands"])
         if self.terrain_curriculum is not None and self.cfg.curriculum.terrain.enabled and "terrain" in state:
             self.terrain_curriculum.load_state_dict(state["terrain"])
-            self.env_origins.copy_(self.terrain_curriculum.env_origins())
             self.episode_length_buf.zero_()  # no finished episodes: the reset below judges none
             self._reset_everyone()
 
