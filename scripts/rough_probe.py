@@ -25,9 +25,7 @@ def start_all_on(env, level: int) -> None:
     if env.terrain_curriculum is not None:
         env.terrain_curriculum.levels.fill_(level)
         env.env_origins.copy_(env.terrain_curriculum.env_origins())
-    everyone = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
-    env._reset(everyone)
-    env.obs = env._compute_observations(everyone)
+    env._reset_everyone()
 
 
 def append_record(path: str | None, record: dict) -> None:
