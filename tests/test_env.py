@@ -270,3 +270,13 @@ def test_resets_stand_the_lowest_sole_corner_just_above_the_ground(env):
     for i in mask.nonzero()[:, 0].tolist():
         corner = lowest_sole_corner(env.sim.mjm, env.sim.qpos[i].numpy())
         assert corner[2] == pytest.approx(env.cfg.robot.spawn_clearance, abs=1e-5)
+
+
+def test_contact_terminations_can_be_switched_off():
+    """``robot.termination_contact_sensors: []`` (only falls by tilt, height or blow-up end episodes) builds and
+    still ends the episode of an upside-down robot."""
+    env = tron1_env.make("tron1_flat", num_envs=2, device="cpu", **{"robot.termination_contact_sensors": []})
+    assert env.termination_sensor_cols.shape == (0,)
+    env.sim.qpos[1, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])
+    _, _, dones, _ = env.step(torch.zeros(2, 8))
+    assert dones.tolist() == [False, True]

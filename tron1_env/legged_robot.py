@@ -106,7 +106,8 @@ class LeggedRobot(VecEnv):
 
         def sensor_columns(names: list[str], width: int) -> torch.Tensor:
             adr = [int(self._named(mjm, "sensor", n).adr[0]) for n in names]
-            return torch.tensor([[a + k for k in range(width)] for a in adr], device=self.device)
+            return torch.tensor([[a + k for k in range(width)] for a in adr], dtype=torch.long,
+                                device=self.device).reshape(len(adr), width)  # [0, width] for no sensors
 
         self.sole_geoms, self.sole_points, self.sole_radius = self._sole_points(mjm)
         self.foot_sensor_cols = sensor_columns(robot.foot_contact_sensors, 4)  # [2, 4]: found, fx, fy, fz
