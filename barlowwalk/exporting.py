@@ -151,6 +151,12 @@ def policy_metadata(actor, env, run, source: str, iteration: int | None) -> dict
                      "step t - (frames - 1 - i); the last frame is the current policy input itself",
             "after_reset": "every frame is the episode's first policy frame, repeated",
         },
+        "termination": {
+            "max_tilt": cfg.termination.max_tilt,
+            "min_base_height": cfg.termination.min_base_height,
+            "rule": "training ended an episode as a fall when the base tilted more than max_tilt (rad) from upright "
+                    "or came lower than min_base_height (m) above the ground; for evaluations, not for the controller",
+        },
     }
     if actor.is_recurrent:
         metadata["recurrent_state"] = {

@@ -30,10 +30,8 @@ SUPPORTED_SCHEMA = ("barlowwalk.policy", 1)
 REPO_ROOT = Path(__file__).resolve().parents[1]
 TRACKING_WINDOW = 50
 """Control steps at the start over which the first tracking errors are averaged (as play.py's)."""
-MAX_TILT = 1.0
-"""A base tilted more than this from upright (rad) counts as a fall (the training env's termination)."""
-MIN_BASE_HEIGHT = 0.3
-"""A base lower than this above the floor (m) counts as a fall (the training env's termination)."""
+FALL_DEFAULTS = {"max_tilt": 1.0, "min_base_height": 0.3}
+"""The fall rule of exports older than the metadata's ``termination`` (the training env's defaults then)."""
 
 
 def fail(message: str) -> None:
@@ -252,6 +250,7 @@ def run(export_dir: str | Path, seconds: float = 20.0, command=(0.5, 0.0, 0.0), 
     controller = Controller(meta, session, np.asarray(command, dtype=np.float64))
     recorder = Video(video, model, round(1.0 / timing["control_dt"])) if video else None
 
+    fall = {**FALL_DEFAULTS, **meta.get("termination", {})}  # the training env's termination
     start = data.qpos[0:2].copy()
     velocities, yaw_rates, fell = [], [], False
     steps = round(seconds / timing["control_dt"])
@@ -271,7 +270,8 @@ def run(export_dir: str | Path, seconds: float = 20.0, command=(0.5, 0.0, 0.0), 
             if recorder is not None:
                 recorder(data)
             upright = base_to_world[2, 2]  # cosine of the base's tilt
-            if not np.isfinite(data.qpos).all() or upright < np.cos(MAX_TILT) or data.qpos[2] < MIN_BASE_HEIGHT:
+            too_low = data.qpos[2] < fall["min_base_height"]
+            if not np.isfinite(data.qpos).all() or upright < np.cos(fall["max_tilt"]) or too_low:
                 fell = True
                 break
     finally:

@@ -141,3 +141,19 @@ def test_sim2sim_names_a_missing_export(tmp_path, capsys):
         sim2sim.main([str(tmp_path)])
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'policy.onnx'}: no such file (play.py exports it)"
+
+
+def test_sim2sim_takes_the_fall_rule_from_the_export(monkeypatch):
+    """The fall thresholds are the export's ``termination``: one that no standing robot meets ends the run at once."""
+    from barlowwalk import sim2sim
+
+    load = sim2sim.load_contract
+
+    def stricter(export_dir):
+        meta, session = load(export_dir)
+        assert meta["termination"]["min_base_height"] == pytest.approx(0.3)
+        return {**meta, "termination": {**meta["termination"], "min_base_height": 2.0}}, session
+
+    monkeypatch.setattr(sim2sim, "load_contract", stricter)
+    result = sim2sim.run(EXPORTED, seconds=1.0)
+    assert result["fell"] and result["seconds"] == pytest.approx(0.02)
