@@ -76,9 +76,12 @@ def level_milestones(curves: dict[str, dict[int, float]]) -> list[tuple[int, int
     random start levels, which an untrained policy loses in its first iterations.)"""
     minutes, steps = wall_clock_minutes(curves), env_steps(curves)
     points = sorted(curves["terrain_level"].items())
+    held_from, low = [], float("inf")  # held_from[i]: the lowest level from points[i] to the end
+    for _, value in reversed(points):
+        low = min(low, value)
+        held_from.append(low)
     found, level = [], 1
-    for index, (it, _) in enumerate(points):
-        held = min(value for _, value in points[index:])
+    for (it, _), held in zip(points, reversed(held_from)):
         while held >= level:
             found.append((level, it, minutes.get(it, float("nan")), steps.get(it, float("nan"))))
             level += 1
