@@ -8,22 +8,22 @@ set -u
 OUT=${OUT:-/tmp/bench}
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
-WHOLE_STEP=env.sim.capture_resets=true
+POST_PHYSICS_ONLY=env.sim.capture_resets=false  # the previous default, for comparison
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$OUT/gpu.txt"
 date -u +%FT%TZ | tee -a "$OUT/gpu.txt"
 git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
-timeout 190 python -m pytest -q tests/test_env_cuda.py tests/test_barlow_cuda.py tests/test_device_and_sampling.py \
+timeout 240 python -m pytest -v --tb=short tests/test_env_cuda.py tests/test_barlow_cuda.py tests/test_device_and_sampling.py \
   2>&1 | tee "$OUT/cuda_tests.log"
 cd benchmarks
-for sets in "" "--set $WHOLE_STEP"; do
+for sets in "" "--set $POST_PHYSICS_ONLY"; do
   # shellcheck disable=SC2086 # $sets is empty or two words
-  timeout 70 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile $sets 2>&1 \
+  timeout 60 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile $sets 2>&1 \
     | tee -a "$OUT/step_flat.log"
 done
-timeout 130 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile --set "$WHOLE_STEP" \
+timeout 110 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
   2>&1 | tee "$OUT/step_rough.log"
-for sets in "--profile" "--set $WHOLE_STEP"; do  # the profile's table: where the learning time goes
+for sets in "--profile" "--set $POST_PHYSICS_ONLY"; do  # the profile's table: where the learning time goes
   # shellcheck disable=SC2086
-  timeout 50 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 --warmup 1 \
+  timeout 45 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 --warmup 1 \
     --env_steps 100 --device cuda:0 $sets 2>&1 | tee -a "$OUT/train_flat.log"
 done

@@ -4,9 +4,11 @@
     python benchmarks/step_profile.py --sections split profile --set env.sim.capture_resets=true
 
 Sections (each one JSON line):
-- ``split``: milliseconds per policy step of ``env.step`` (random actions) and of the physics alone
-  (``sim.step``: the captured graph of the substeps); the difference is the torch side (observations, rewards,
-  terminations, resets) and the launch overhead between them.
+- ``split``: milliseconds per policy step of ``env.step`` (random actions) and of the physics inside it
+  (``sim.step``: the captured graph of the substeps, timed with CUDA events within the same stepping, resets
+  included, so that its state is that of real stepping: the physics stepped alone lets the robots fall, and on the
+  rough terrain a fallen robot's contacts cost more than a whole env step); the difference is the torch side
+  (observations, rewards, terminations, resets) and the launch overhead between them.
 - ``profile``: torch profiler over 10 env steps: CUDA kernels and aten ops per step, GPU-busy time per step (sum
   of kernel times: far below the wall time means the GPU waits for the CPU to launch work), and the top kernels
   and CPU ops.
@@ -49,9 +51,36 @@ def ms_per_call(fn, calls: int, warm: int = 3) -> float:
     return 1e3 * (time.perf_counter() - start) / calls
 
 
+def physics_ms_in_env_steps(env, steps: int) -> float:
+    """Milliseconds per policy step of ``env.sim.step`` within ``steps`` calls of ``env.step``."""
+    step, samples = env.sim.step, []
+    on_cuda = env.device.type == "cuda"
+
+    def timed_step() -> None:
+        if not on_cuda:
+            start = time.perf_counter()
+            step()
+            samples.append(1e3 * (time.perf_counter() - start))
+            return
+        start, end = torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)
+        start.record()
+        step()
+        end.record()
+        samples.append((start, end))
+
+    env.sim.step = timed_step  # an instance attribute shadows the method for these steps
+    try:
+        time_steps(env, steps, warmup=0)
+    finally:
+        del env.sim.step
+    if on_cuda:
+        samples = [start.elapsed_time(end) for start, end in samples]
+    return sum(samples) / len(samples)
+
+
 def split(env, steps: int) -> dict:
     step_ms = 1e3 * time_steps(env, steps) / steps
-    physics_ms = ms_per_call(env.sim.step, steps)
+    physics_ms = physics_ms_in_env_steps(env, steps)
     return {"env_step_ms": step_ms, "physics_ms": physics_ms, "torch_side_ms": step_ms - physics_ms}
 
 
@@ -164,7 +193,7 @@ def main() -> None:
             result[name] = f"ERROR {type(error).__name__}: {error}"
         result[f"{name}_wall_s"] = round(time.time() - start, 1)
         print(json.dumps({name: result[name]}), flush=True)
-    tag = "".join(f"_{text.rsplit('.', 1)[-1]}" for text in args.set)  # e.g. _capture_resets=true
+    tag = "".join(f"_{text.rsplit('.', 1)[-1].replace('=', '-')}" for text in args.set)  # _capture_resets-true
     with open(f"{OUT}/step_profile_{args.task}{tag}.json", "w") as f:
         json.dump(result, f, indent=1)
 

@@ -155,10 +155,11 @@ class EagerCheckedGraph:
 @pytest.mark.parametrize("task", ["tron1_flat", "tron1_rough"])
 @pytest.mark.parametrize("resets", [False, True], ids=["post_physics", "whole_step"])
 def test_captured_step_matches_eager(task, resets):
-    """The torch code after the physics replayed as a CUDA graph (post-physics only: the default; with
-    ``sim.capture_resets``: also the logging, the resets with Warp's reset kernels, the commands and the
-    observations) gives what the eager code gives on the same state, over steps with falls and resets (large random
-    actions), and with pushes, domain randomization and the curricula on tron1_rough."""
+    """The torch code after the physics replayed as a CUDA graph gives what the eager code gives on the same state,
+    over steps with falls and resets (large random actions), and with pushes, domain randomization and the curricula
+    on tron1_rough. With ``sim.capture_resets`` (the default) the graph holds the state, rewards, terminations,
+    logging, the resets with Warp's reset kernels, the commands and the observations; without it, the post-physics
+    part only, whose attributes the env must read again after each replay (``GraphedCall``'s ``owner``)."""
     env = tron1_env.make(task, num_envs=64, device="cuda", **{"sim.capture_resets": resets})
     name, eager = ("_after_physics_graph", env._after_physics) if resets else ("_post_physics_graph", env._post_physics)
     checked = EagerCheckedGraph(env, name, eager)

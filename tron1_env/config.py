@@ -77,11 +77,12 @@ class SimCfg:
     capture_torch: bool = True
     """On CUDA, also replay the torch code between the physics and the resets (state, terminations, rewards) as one
     CUDA graph (``LeggedRobot._post_physics``): ~300 kernel launches become one."""
-    capture_resets: bool = False
+    capture_resets: bool = True
     """With ``capture_torch``: capture everything of a step after the physics instead (``LeggedRobot._after_physics``:
     also the episode logging, the resets with Warp's reset kernels, the new commands and the observations, ~700 aten
-    ops, most of a step's host time on a GPU). Off by default until a GPU run has checked it
-    (``tests/test_env_cuda.py``); tasks that recompute mass constants at every reset run those steps eagerly."""
+    ops, most of a step's host time on a GPU: tron1_flat's step at 4096 envs takes 5.3 ms instead of 9.5 on an H200,
+    docs/benchmarks.md). Checked against the eager code on a GPU by ``tests/test_env_cuda.py``; tasks that recompute
+    mass constants at every reset run those steps eagerly."""
 
 
 @dataclass

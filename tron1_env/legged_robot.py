@@ -61,7 +61,7 @@ class LeggedRobot(VecEnv):
         self._prepare_rewards()
         capture, whole_step = cfg.sim.capture_torch, cfg.sim.capture_torch and cfg.sim.capture_resets
         whole_step = whole_step and self._resets_capturable()
-        self._post_physics_graph = GraphedCall(self._post_physics, self.device, capture and not whole_step)
+        self._post_physics_graph = GraphedCall(self._post_physics, self.device, capture and not whole_step, owner=self)
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
         self._set_gains()
@@ -292,8 +292,8 @@ class LeggedRobot(VecEnv):
         """Everything of a step between the physics and the resets, as pure torch without host synchronisation:
         state, terminations, rewards [N] (returned) and the last-step buffers. On CUDA it is replayed as one CUDA
         graph (``sim.capture_torch``), so a task that overrides the methods it calls must keep their contract
-        (:class:`~tron1_env.utils.cuda_graph.GraphedCall`): state they read is updated in place, and code after the
-        step reads only what this function alone assigns (``_refresh_base_state`` runs again for the observations)."""
+        (:class:`~tron1_env.utils.cuda_graph.GraphedCall`): state they read is updated in place; the attributes it
+        assigns are bound to the graph's tensors again after each replay, so the code after it reads this step's."""
         self.episode_length_buf += 1
         self._update_state()
         self._check_termination()

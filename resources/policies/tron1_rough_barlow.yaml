@@ -67,6 +67,7 @@ env:
     njmax: 192
     graph_capture: true
     capture_torch: true
+    capture_resets: true
   commands:
     resampling_time: 5.0
     lin_vel_x:
