@@ -5,7 +5,7 @@
 
 Every env starts on ``--level`` of its column's terrain type (the curriculum is frozen, promotions are ignored) under
 ``--command``; over the first episode of each env it measures: fall fraction, episode length (s), planar distance from
-the start (m), and of the falls, what ended them (which termination contact sensor, tilt, base too low, blow-up).
+the start (m), mean forward speed in the base frame (m/s) and mean absolute yaw rate (rad/s), and of the falls, what ended them (which termination contact sensor, tilt, base too low, blow-up).
 Options are play.py's (``--task`` defaults to tron1_rough; ``--set env.terrain.type=plane`` for a plane with the
 same randomization). Prints a table and appends one JSON line per run to ``--out``.
 """
@@ -60,6 +60,8 @@ def probe(env, policy, num_steps: int, level: int) -> dict:
     alive = torch.ones(n, dtype=torch.bool, device=dev)
     fell = torch.zeros(n, dtype=torch.bool, device=dev)
     length = torch.zeros(n, device=dev)
+    forward = torch.zeros(n, device=dev)  # sums over the alive steps: base-frame forward speed, |yaw rate|
+    yaw_rate = torch.zeros(n, device=dev)
     start = env.sim.qpos[:, 0:2].clone()
     end = start.clone()
     if hasattr(policy, "reset"):
@@ -74,10 +76,14 @@ def probe(env, policy, num_steps: int, level: int) -> dict:
             dones = dones.bool()
             fell |= alive & dones & ~extras["time_outs"].bool()
             length += alive.float()
+            forward += torch.where(alive, env.base_lin_vel[:, 0], 0.0)
+            yaw_rate += torch.where(alive, env.base_ang_vel[:, 2].abs(), 0.0)
             alive &= ~dones
     end = torch.where(alive.unsqueeze(1), env.sim.qpos[:, 0:2], end)
     env._check_termination = check
-    return {"fell": fell, "length_s": length * env.dt, "distance": (end - start).norm(dim=1), "causes": causes}
+    steps = length.clamp(min=1.0)
+    return {"fell": fell, "length_s": length * env.dt, "distance": (end - start).norm(dim=1), "causes": causes,
+            "forward_speed": forward / steps, "yaw_rate": yaw_rate / steps}
 
 
 def climb(env, policy, num_steps: int, level: int, report_every: int) -> list[dict]:
@@ -125,6 +131,8 @@ def summarize(result: dict, groups: dict[str, torch.Tensor]) -> dict[str, dict]:
             "fall": float(falls.sum() / mask.sum()),
             "length_s": float(result["length_s"][mask].mean()),
             "distance": float(result["distance"][mask].mean()),
+            "forward_speed": float(result["forward_speed"][mask].mean()),
+            "yaw_rate": float(result["yaw_rate"][mask].mean()),
             "causes": {c: round(float((v & falls).sum()) / k, 3)
                        for c, v in result["causes"].items() if (v & falls).any()},
         }
@@ -186,7 +194,8 @@ def main(argv: list[str] | None = None) -> None:
           f"{num_steps} steps ({num_steps * env.dt:.0f} s), sets {args.set}, {time.perf_counter() - t0:.0f} s")
     for name, row in table.items():
         print(f"  {name:12s} fall {row['fall']:5.1%}  length {row['length_s']:5.1f} s  "
-              f"distance {row['distance']:5.2f} m  causes {row['causes']}")
+              f"distance {row['distance']:5.2f} m  forward {row['forward_speed']:5.2f} m/s  "
+              f"|yaw rate| {row['yaw_rate']:4.2f} rad/s  causes {row['causes']}")
     append_record(args.out, {"label": args.label, "policy": path.name, "level": args.level, "command": args.command,
                              "num_envs": env.num_envs, "num_steps": num_steps, "sets": args.set, "seed": run.env.seed,
                              "results": table})

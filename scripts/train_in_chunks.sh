@@ -7,6 +7,8 @@
 #
 # START_FROM=CHECKPOINT (a file, e.g. resources/policies/tron1_rough_barlow.pt): where LOG_ROOT holds no run of the
 # task yet (a fresh machine), the first chunk resumes that checkpoint, with the config it holds.
+# INIT_FROM=CHECKPOINT: there, the first chunk instead starts a new run from that checkpoint's weights (train.py
+# --init_from, e.g. the flat policy for tron1_rough); the later chunks resume it like any run.
 set -euo pipefail
 if (( $# < 2 )); then
   echo "usage: $0 SECONDS LOG_ROOT [train.py options]" >&2
@@ -23,6 +25,8 @@ if compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
   resume=(--resume --load_run -1)
 elif [[ -n "${START_FROM:-}" ]]; then
   resume=(--resume --load_run "$(realpath "$START_FROM")")
+elif [[ -n "${INIT_FROM:-}" ]]; then
+  resume=(--init_from "$(realpath "$INIT_FROM")")
 fi
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 status=0

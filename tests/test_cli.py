@@ -348,6 +348,21 @@ def test_train_in_chunks_starts_from_a_checkpoint_file(trained, tmp_path):
     assert (run / "model_2.pt").is_file() and yaml.safe_load((run / "config.yaml").read_text())["env"]["num_envs"] == 8
 
 
+def test_train_in_chunks_starts_a_new_run_from_init_from_weights(trained, tmp_path):
+    """INIT_FROM: the first chunk starts a new run from a checkpoint's weights (iteration 0); the next one resumes
+    that run, not the checkpoint."""
+    _, first_run, _ = trained
+    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path / "runs"), *TRAIN_ARGS[:4],
+             "--max_iterations", "1"]
+    env = {**os.environ, "INIT_FROM": str(first_run / "model_1.pt")}
+    outputs = [subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900, env=env)
+               for _ in range(2)]
+    assert [p.returncode for p in outputs] == [0, 0], outputs[-1].stderr[-3000:]
+    assert "Initialised from the weights of" in outputs[0].stdout and "Resuming" not in outputs[0].stdout
+    assert "Initialised" not in outputs[1].stdout and "at iteration 1," in outputs[1].stdout
+    assert len(list((tmp_path / "runs" / "tron1_flat").iterdir())) == 2
+
+
 def test_train_in_chunks_resumes_the_newest_run(tmp_path):
     from barlowwalk.curves import read_curves
 
