@@ -5,7 +5,8 @@
 
 Every env starts on ``--level`` of its column's terrain type (the curriculum is frozen, promotions are ignored) under
 ``--command``; over the first episode of each env it measures: fall fraction, episode length (s), planar distance from
-the start (m), mean forward speed in the base frame (m/s) and mean absolute yaw rate (rad/s), and of the falls, what ended them (which termination contact sensor, tilt, base too low, blow-up).
+the start (m), mean forward speed in the base frame (m/s), mean absolute yaw rate (rad/s), and of the falls, what
+ended them (which termination contact sensor, tilt, base too low, blow-up).
 Options are play.py's (``--task`` defaults to tron1_rough; ``--set env.terrain.type=plane`` for a plane with the
 same randomization). Prints a table and appends one JSON line per run to ``--out``.
 """
