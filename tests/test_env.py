@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 
 import mujoco
+import mujoco_warp as mjw
 import numpy as np
 import pytest
 import torch
+import warp as wp
 
 import tron1_env
 from mujoco_reference import lowest_sole_corner
+from warp_state import warp_arrays
 from tron1_env.utils.config import ConfigError
 
 N = 4
@@ -280,3 +283,26 @@ def test_contact_terminations_can_be_switched_off():
     env.sim.qpos[1, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])
     _, _, dones, _ = env.step(torch.zeros(2, 8))
     assert dones.tolist() == [False, True]
+
+
+def test_sensors_run_in_the_last_substep_only_with_the_same_results(env):
+    """``Simulation.step`` skips the sensor pipeline in all but the last substep; every array of the simulation's
+    data (state, contacts, constraints, sensor readings) ends as with sensors in every substep, from the same state."""
+    sim = env.sim
+    for _ in range(5):  # a state with contacts, and a world with a foot in the air
+        env.step(torch.randn(N, 8))
+    arrays = warp_arrays(sim.data)
+    start = {name: array.clone() for name, array in arrays.items()}
+    sim.step()
+    fast = {name: array.clone() for name, array in arrays.items()}
+    for name, array in arrays.items():
+        array.copy_(start[name])
+    with wp.ScopedDevice(sim.wp_device):  # the substeps as before: mj_step with every sensor, then the refresh
+        for _ in range(env.cfg.sim.decimation):
+            mjw.step(sim.model, sim.data)
+        mjw.kinematics(sim.model, sim.data)
+        mjw.com_pos(sim.model, sim.data)
+        mjw.com_vel(sim.model, sim.data)
+    assert (sim.sensordata[:, env.foot_sensor_cols[:, 0]] > 0).any(), "no foot contact: the sensors were not tested"
+    for name, array in arrays.items():
+        assert torch.equal(fast[name], array), name

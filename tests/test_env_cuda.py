@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import pytest
 import torch
-import warp as wp
 from torch.utils.tensorboard import SummaryWriter
 
 import tron1_env
 from barlowwalk.run_config import resolve
 from barlowwalk.runner import BarlowRunner
+from warp_state import warp_arrays
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
 
@@ -65,18 +65,6 @@ def leaves(tree, prefix: str = "out") -> dict[str, torch.Tensor]:
         return {prefix: tree}
     items = enumerate(tree) if isinstance(tree, (tuple, list)) else tree.items()
     return {path: leaf for key, value in items for path, leaf in leaves(value, f"{prefix}.{key}").items()}
-
-
-def warp_arrays(data, prefix: str = "data") -> dict[str, torch.Tensor]:
-    """Torch views of every Warp array of MuJoCo Warp's ``Data`` (contacts and constraints included)."""
-    found = {}
-    for name, value in vars(data).items():
-        if isinstance(value, wp.array):
-            if value.size > 0:
-                found[f"{prefix}.{name}"] = wp.to_torch(value)
-        elif hasattr(value, "__dict__"):
-            found.update(warp_arrays(value, f"{prefix}.{name}"))
-    return found
 
 
 class EagerCheckedGraph:

@@ -211,8 +211,18 @@ class Simulation:
             torch.cuda.current_stream(self.device).wait_stream(self._wp_stream_torch)
 
     def _substeps(self) -> None:
-        for _ in range(self.cfg.decimation):
-            mjw.step(self.model, self.data)
+        # Only the last substep's sensor readings are ever read (each mj_step overwrites sensordata, and sensors do
+        # not feed back into the dynamics), so the sensor pipeline runs in that substep alone; MuJoCo Warp reads the
+        # flag on the host, so a captured graph holds the skipped launches as skipped.
+        opt = self.model.opt
+        flags = opt.disableflags
+        try:
+            for substep in range(self.cfg.decimation):
+                last = substep == self.cfg.decimation - 1
+                opt.disableflags = flags if last else flags | mjw.DisableBit.SENSOR
+                mjw.step(self.model, self.data)
+        finally:
+            opt.disableflags = flags
         # mj_step computes positions before integrating: refresh body poses and velocities so that they
         # belong to the final qpos/qvel (sensors keep the last substep's contact forces).
         mjw.kinematics(self.model, self.data)

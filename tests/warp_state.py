@@ -1,0 +1,18 @@
+"""Every array of MuJoCo Warp's ``Data`` as torch views: to snapshot, restore and compare a simulation's state."""
+
+from __future__ import annotations
+
+import torch
+import warp as wp
+
+
+def warp_arrays(data, prefix: str = "data") -> dict[str, torch.Tensor]:
+    """Torch views of every Warp array of MuJoCo Warp's ``Data`` (contacts and constraints included)."""
+    found = {}
+    for name, value in vars(data).items():
+        if isinstance(value, wp.array):
+            if value.size > 0:
+                found[f"{prefix}.{name}"] = wp.to_torch(value)
+        elif hasattr(value, "__dict__"):
+            found.update(warp_arrays(value, f"{prefix}.{name}"))
+    return found
