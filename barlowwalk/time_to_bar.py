@@ -8,7 +8,7 @@ of the maximum, linear-velocity error below 0.2 m/s and yaw-rate error below 0.3
 the command. The checkpoints of the run directories (a run resumed across several, in training order) are
 evaluated in iteration order (every ``--every``-th one), each on one env built once from the first checkpoint's
 config, until one passes; the training minutes and env steps up to its iteration come from the runs' TensorBoard
-events (:mod:`barlowwalk.curves`).
+events (:mod:`barlowwalk.curves`). The bar is tron1_flat's: a tron1_rough run is played on its own terrain.
 """
 
 from __future__ import annotations
