@@ -33,6 +33,15 @@ class LoadedPolicy:
     checkpoint: Path
     iteration: int | None
 
+    def load_actor(self, path: str | Path) -> None:
+        """Put the actor of another checkpoint of the same models into :attr:`policy`, in place (the env stays)."""
+        from barlowwalk.checkpoint import check_models_match, read_checkpoint
+
+        checkpoint = read_checkpoint(path)
+        check_models_match(checkpoint, self.run.to_dict()["train"], path)
+        self.policy.load_state_dict(checkpoint["actor_state_dict"])
+        self.checkpoint, self.iteration = Path(path), checkpoint.get("iter")
+
 
 def checkpoint_file(source: str | Path) -> Path:
     """``source`` if it is a checkpoint file, the latest ``model_<it>.pt`` if it is a run directory."""

@@ -7,7 +7,7 @@ under the forward command ``--command`` (default 0.5 m/s) on ``--num_envs`` envs
 of the maximum, linear-velocity error below 0.2 m/s and yaw-rate error below 0.3 rad/s over the first 50 steps after
 the command. The checkpoints of the run directories (a run resumed across several, in training order) are
 evaluated in iteration order (every ``--every``-th one), each on one env built once from the first checkpoint's
-config, until one passes; the training minutes and env steps up to its iteration come from the runs' TensorBoard
+config (:func:`barlowwalk.loading.load_policy`), until one passes; the training minutes and env steps up to its iteration come from the runs' TensorBoard
 events (:mod:`barlowwalk.curves`). The bar is tron1_flat's: a tron1_rough run is played on its own terrain.
 """
 
@@ -53,13 +53,9 @@ def time_to_bar(run_dirs: list[str | Path], device: str = "cpu", num_envs: int =
         that iteration, ``None`` where the events do not cover it), ``passed``, and the metrics of
         :func:`~barlowwalk.evaluate.evaluate`. The last row is the first that passed, if any did.
     """
-    from tron1_env.utils.config import dotted_to_nested, merge
-
-    from barlowwalk import run_config
-    from barlowwalk.checkpoint import read_checkpoint, saved_run_config
     from barlowwalk.curves import env_steps, read_curves, wall_clock_minutes
     from barlowwalk.evaluate import command_overrides, evaluate
-    from barlowwalk.runner import BarlowRunner
+    from barlowwalk.loading import load_policy
 
     found = run_checkpoints(run_dirs)
     iterations = list(found)[::every]
@@ -68,17 +64,15 @@ def time_to_bar(run_dirs: list[str | Path], device: str = "cpu", num_envs: int =
     curves = read_curves(run_dirs)
     minutes, steps = wall_clock_minutes(curves), env_steps(curves)
 
-    first = read_checkpoint(found[iterations[0]])
-    run = run_config.resolve(config=saved_run_config(first) or Path(run_dirs[0]) / "config.yaml", sets=sets,
-                             flags={"env.num_envs": num_envs})
-    run.env = merge(run.env, dotted_to_nested(command_overrides(command, run.env)), "env")
-    runner = BarlowRunner.build(run, device)
-    env = runner.env
+    loaded = load_policy(found[iterations[0]], device, num_envs, sets=sets,
+                         overrides=lambda env_cfg: command_overrides(command, env_cfg))
+    env = loaded.env
     rows = []
     for iteration in iterations:
-        runner.load(str(found[iteration]), load_cfg={"actor": True}, map_location=device)
+        if loaded.checkpoint != found[iteration]:
+            loaded.load_actor(found[iteration])
         env._reset_everyone()  # every env at the start of an episode under the command, as a fresh env
-        metrics = evaluate(env, runner.get_inference_policy(device), int(env.max_episode_length), command)
+        metrics = evaluate(env, loaded.policy, int(env.max_episode_length), command)
         row = {"iteration": iteration, "minutes": minutes.get(iteration), "env_steps": steps.get(iteration),
                "passed": passes_bar(metrics), **metrics}
         rows.append(row)
