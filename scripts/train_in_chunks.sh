@@ -20,16 +20,16 @@ task=tron1_flat
 for ((i = 1; i <= $#; i++)); do
   [[ "${!i}" == --task ]] && { j=$((i + 1)); task=${!j}; }
 done
-resume=()
+start=()
 if compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
-  resume=(--resume --load_run -1)
+  start=(--resume --load_run -1)
 elif [[ -n "${START_FROM:-}" ]]; then
-  resume=(--resume --load_run "$(realpath "$START_FROM")")
+  start=(--resume --load_run "$(realpath "$START_FROM")")
 elif [[ -n "${INIT_FROM:-}" ]]; then
-  resume=(--init_from "$(realpath "$INIT_FROM")")
+  start=(--init_from "$(realpath "$INIT_FROM")")
 fi
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 status=0
-timeout -s INT "$seconds" python train.py --log_root "$log_root" "${resume[@]}" "$@" || status=$?
+timeout -s INT "$seconds" python train.py --log_root "$log_root" "${start[@]}" "$@" || status=$?
 # 124: the time limit ended the chunk (the last iteration was saved); 0: max_iterations reached.
 (( status == 0 || status == 124 )) || exit "$status"

@@ -59,8 +59,8 @@ class LeggedRobot(VecEnv):
         self._find_indices(mjm)
         self._init_buffers()
         self._prepare_rewards()
-        capture, whole_step = cfg.sim.capture_torch, cfg.sim.capture_torch and cfg.sim.capture_resets
-        whole_step = whole_step and self._resets_capturable()
+        capture = cfg.sim.capture_torch
+        whole_step = capture and cfg.sim.capture_resets and self._resets_capturable()
         self._post_physics_graph = GraphedCall(self._post_physics, self.device, capture and not whole_step, owner=self)
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
