@@ -33,6 +33,28 @@ def test_barlow_update_runs_recurrent_mini_batches_and_reports_stats():
     assert runner.alg.symmetry.num_calls == 5 * 4  # epochs x mini-batches
 
 
+def test_barlow_loss_is_the_loss_of_the_two_windows_encoded_apart():
+    """compute_aux_loss encodes both windows in one batch; loss, gradient and stats are those of two passes."""
+    from barlow_rsl.losses import barlow_twins_loss
+
+    runner = make_runner("barlow", num_envs=16)
+    collect_rollout(runner)
+    alg, actor = runner.alg, runner.alg.actor
+    obs = alg.storage.observations.flatten(0, 1)
+    loss, stats = alg.compute_aux_loss(obs)
+    grad = torch.autograd.grad(loss, actor.history_encoder.parameters())
+    u_prev = actor.project(actor.encode(actor.get_history(obs, prev=True)))
+    u_curr = actor.project(actor.encode(actor.get_history(obs)))
+    assert not torch.allclose(u_prev, u_curr)  # two different windows
+    ref, c = barlow_twins_loss(u_prev, u_curr, alg.barlow_lambda, alg.barlow_normalization,
+                               return_cross_correlation=True)
+    ref_grad = torch.autograd.grad(ref, actor.history_encoder.parameters())
+    torch.testing.assert_close(loss, ref)
+    for g, r in zip(grad, ref_grad):
+        torch.testing.assert_close(g, r)
+    torch.testing.assert_close(stats["barlow_on_diag"], c.detach().abs().diagonal().mean())
+
+
 @pytest.mark.parametrize("algo, coef", [("barlow", 1.0), ("ppo_no_barlow", 0.0)])
 def test_barlow_loss_is_in_the_ppo_backward(algo, coef):
     """Only the Barlow loss trains the projector: it moves iff barlow_coef > 0; the encoder moves either way."""

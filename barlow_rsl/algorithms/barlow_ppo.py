@@ -65,8 +65,9 @@ class BarlowPPO(AuxLossPPO):
     def compute_aux_loss(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """Barlow Twins loss of one mini-batch (``obs`` batch ``[B]``) and the ``|C|`` statistics."""
         actor: BarlowActor = self._raw_actor  # type: ignore[assignment]
-        u_prev = actor.project(actor.encode(actor.get_history(obs, prev=True)))  # u'  [B, 64]
-        u_curr = actor.project(actor.encode(actor.get_history(obs)))  # u'' [B, 64]
+        # Both windows through the encoder and projector as one batch: half the kernel launches of two passes.
+        windows = torch.cat([actor.get_history(obs, prev=True), actor.get_history(obs)])  # [2B, 175]
+        u_prev, u_curr = actor.project(actor.encode(windows)).chunk(2)  # u', u'' [B, 64] each
         loss, c = barlow_twins_loss(
             u_prev, u_curr, self.barlow_lambda, self.barlow_normalization, return_cross_correlation=True
         )
