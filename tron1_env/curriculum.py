@@ -199,15 +199,25 @@ class TerrainCurriculum:
         levels = update_levels(self.levels, up & mask, down & mask, self.num_levels, self.generator)
         self.levels.copy_(levels)
 
-    def state_dict(self) -> dict[str, torch.Tensor]:
-        """What a resumed run needs to continue the curriculum: every env's tile (CPU tensors)."""
-        return {"levels": self.levels.cpu(), "cols": self.cols.cpu()}
+    def state_dict(self) -> dict[str, torch.Tensor | list[str]]:
+        """What a resumed run needs to continue the curriculum: every env's tile (CPU tensors) and the terrain type
+        of every column, which the levels are only valid for."""
+        return {"levels": self.levels.cpu(), "cols": self.cols.cpu(), "column_types": self.column_types()}
+
+    def column_types(self) -> list[str]:
+        """Terrain type of each column of the grid."""
+        return [self.all_type_names[k] for k in self.col_type_ids.tolist()]
 
     def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
         """Continue the curriculum of :meth:`state_dict`: each env takes the level of the saved env with its index
         when the saved run had the same envs on the same columns, else that of a random saved env of its column
         (another ``num_envs``: the levels per terrain column keep their distribution). The envs move at their next
-        reset."""
+        reset. A state saved on columns of other terrain types (``terrain.types``, ``proportions``, ``num_cols``) is
+        refused: its levels belong to other terrains (start such a run with ``--init_from`` instead)."""
+        saved_types = state.get("column_types")  # absent from checkpoints of before 2026-12-16 10:30 UTC
+        if saved_types is not None and list(saved_types) != self.column_types():
+            raise ConfigError(f"The saved terrain curriculum is from columns of the types {list(saved_types)}, this "
+                             f"terrain's columns are {self.column_types()}: start the run with --init_from instead.")
         levels, cols = state["levels"].to(self.levels.device), state["cols"].to(self.cols.device)
         if levels.shape == self.levels.shape and torch.equal(cols, self.cols):
             self.levels.copy_(levels.clamp(0, self.num_levels - 1))
@@ -217,7 +227,7 @@ class TerrainCurriculum:
             saved = levels[cols == col]
             mine = self.cols == col
             if saved.numel() == 0:
-                raise ValueError(f"The saved terrain curriculum has no env on column {col}: it is from another "
+                raise ConfigError(f"The saved terrain curriculum has no env on column {col}: it is from another "
                                  "terrain grid.")
             pick = torch.randint(0, saved.numel(), (int(mine.sum()),), device=saved.device, generator=self.generator)
             new[mine] = saved[pick]
