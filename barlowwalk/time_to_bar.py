@@ -71,7 +71,7 @@ def time_to_bar(run_dirs: list[str | Path], device: str = "cpu", num_envs: int =
     for iteration in iterations:
         if loaded.checkpoint != found[iteration]:
             loaded.load_actor(found[iteration])
-        env._reset_everyone()  # every env at the start of an episode under the command, as a fresh env
+        env.reset()  # every env at the start of an episode under the command, as a fresh env
         metrics = evaluate(env, loaded.policy, int(env.max_episode_length), command)
         row = {"iteration": iteration, "minutes": minutes.get(iteration), "env_steps": steps.get(iteration),
                "passed": passes_bar(metrics), **metrics}

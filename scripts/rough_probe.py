@@ -26,7 +26,7 @@ def start_all_on(env, level: int) -> None:
     if env.terrain_curriculum is not None:
         env.terrain_curriculum.levels.fill_(level)
         env.env_origins.copy_(env.terrain_curriculum.env_origins())
-    env._reset_everyone()
+    env.reset()
 
 
 def append_record(path: str | None, record: dict) -> None:

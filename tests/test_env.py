@@ -79,8 +79,7 @@ def test_history_windows_shift_by_one_step(env):
 
 
 def test_after_reset_windows_repeat_the_first_frame(env):
-    env._reset(torch.ones(N, dtype=torch.bool))
-    obs = env._compute_observations(torch.ones(N, dtype=torch.bool))
+    obs = env.reset()
     frames = obs["history"].view(N, 5, 35)
     assert torch.equal(frames, obs["policy"].unsqueeze(1).expand(-1, 5, -1))
     assert torch.equal(obs["history_prev"], obs["history"])
@@ -198,6 +197,17 @@ def test_masked_reset_touches_only_done_envs(env):
     assert env.episode_length_buf[1] == 0
     assert lowest_sole_corner(env.sim.mjm, env.sim.qpos[1].numpy())[2] == pytest.approx(0.002, abs=1e-5)
     assert torch.all(env.actions[1] == 0)
+
+
+def test_reset_starts_every_episode_and_returns_its_observations(env):
+    for _ in range(3):
+        env.step(0.2 * torch.randn(N, 8))
+    assert (env.episode_length_buf > 0).all()
+    obs = env.reset()
+    assert obs is env.get_observations()
+    assert (env.episode_length_buf == 0).all() and torch.all(env.actions == 0)
+    for k in range(N):
+        assert lowest_sole_corner(env.sim.mjm, env.sim.qpos[k].numpy())[2] == pytest.approx(0.002, abs=1e-5)
 
 
 def test_time_outs_are_reported_apart_from_falls(env):

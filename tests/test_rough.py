@@ -110,7 +110,7 @@ def test_envs_spread_over_columns_and_spawn_on_their_tile(env):
     curriculum, terrain = env.terrain_curriculum, env.terrain
     assert sorted(set(curriculum.cols.tolist())) == list(range(6))
     assert curriculum.type_names == TYPES
-    env._reset_everyone()
+    env.reset()
     origins = torch.as_tensor(terrain.env_origins)[curriculum.levels, curriculum.cols]
     torch.testing.assert_close(env.env_origins, origins)
     radius = torch.as_tensor(terrain.platform_radius)[curriculum.levels, curriculum.cols]
@@ -124,7 +124,7 @@ def test_envs_spread_over_columns_and_spawn_on_their_tile(env):
 def test_terrain_curriculum_moves_robots_by_their_commanded_distance(env):
     curriculum, cfg = env.terrain_curriculum, env.cfg.curriculum.terrain
     assert cfg.rule == "commanded_distance" and env.cfg.terrain.tile_size / 2 == 2.0 == cfg.min_distance
-    env._reset_everyone()
+    env.reset()
     # env: (start level, displacement from the start, commanded displacement, timed out (else fell), in the mask)
     cases = {
         0: (1, [2.0, 0.3], [2.4, 0.0], True, True),  # walked 0.83 of 2.4 m along it: up
@@ -153,11 +153,11 @@ def test_terrain_curriculum_moves_robots_by_their_commanded_distance(env):
     torch.testing.assert_close(curriculum.start_xy[mask], env.sim.qpos[mask, 0:2])
     assert (curriculum.commanded_xy[mask] == 0).all() and (curriculum.commanded_xy[7] != 0).any()
     env.time_out_buf[:] = False
-    env._reset_everyone()
+    env.reset()
 
 
 def test_commanded_displacement_integrates_the_command_at_the_robots_heading(env):
-    env._reset_everyone()
+    env.reset()
     curriculum = env.terrain_curriculum
     env.commands[:] = torch.tensor([0.6, -0.2, 0.3])
     yaw = torch.atan2(2 * (env.sim.qpos[:, 3] * env.sim.qpos[:, 6]), 1 - 2 * env.sim.qpos[:, 6].square())
@@ -167,13 +167,13 @@ def test_commanded_displacement_integrates_the_command_at_the_robots_heading(env
     ran = env.episode_length_buf == 1  # not reset by this step
     assert ran.sum() >= N - 2
     torch.testing.assert_close(curriculum.commanded_xy[ran], expected[ran], atol=1e-6, rtol=1e-5)
-    env._reset_everyone()
+    env.reset()
 
 
 def test_terrain_curriculum_legged_gym_rule(env):
     curriculum, half_tile = env.terrain_curriculum, env.cfg.terrain.tile_size / 2
     curriculum.cfg.rule = "legged_gym"
-    env._reset_everyone()
+    env.reset()
     # env: (start level, distance walked from the tile centre, commanded speed, in the reset mask)
     cases = {
         0: (1, half_tile + 0.2, 0.5, True),  # walked past the tile edge: up
@@ -211,7 +211,7 @@ def test_terrain_curriculum_legged_gym_rule(env):
         of_type = curriculum.levels[torch.as_tensor(env.terrain.col_type_ids)[curriculum.cols] == TYPES.index(name)]
         assert log[f"Curriculum/terrain_level/{name}"] == pytest.approx(of_type.float().mean().item())
     curriculum.cfg.rule = "commanded_distance"
-    env._reset_everyone()
+    env.reset()
 
 
 def test_command_curriculum_widens_with_good_tracking(env):
@@ -279,7 +279,7 @@ def test_curricula_continue_from_a_checkpoint(env, tmp_path):
     with pytest.raises(ValueError, match="--init_from"):
         terrain.load_state_dict(other)
     env.load_curriculum_state(before)
-    env._reset_everyone()
+    env.reset()
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -288,7 +288,7 @@ def test_curricula_continue_from_a_checkpoint(env, tmp_path):
 @pytest.mark.parametrize("terrain_type,yaw", [("stairs_up", 0.0), ("obstacles", 0.7), ("slope_down", -2.0)])
 def test_height_samples_and_feet_heights_read_the_terrain(env, terrain_type, yaw):
     """The critic's 187 samples and the feet heights equal MuJoCo's ground (rays) under a placed robot."""
-    env._reset_everyone()
+    env.reset()
     col, level = env.terrain.tile_types.index(terrain_type), env.cfg.terrain.num_levels - 1
     centre = torch.as_tensor(env.terrain.env_origins[level, col])
     base = centre + torch.tensor([0.83, -0.61, 0.9])  # off the platform, over features
@@ -312,7 +312,7 @@ def test_height_samples_and_feet_heights_read_the_terrain(env, terrain_type, yaw
     soles = env.sole_pos[0].numpy().astype(np.float64)
     under = terrain_height(env.sim.mjm, soles[:, :2])
     np.testing.assert_allclose(env.feet_height[0].numpy(), soles[:, 2] - under, atol=1e-4)
-    env._reset_everyone()
+    env.reset()
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -367,7 +367,7 @@ def test_randomized_values_stay_in_range_and_reach_the_model(env):
         np.testing.assert_allclose(views["dof_invweight0"][world].numpy(), m.dof_invweight0, rtol=2e-3)
         np.testing.assert_allclose(views["body_invweight0"][world].numpy(), m.body_invweight0, rtol=2e-3, atol=1e-6)
         np.testing.assert_allclose(views["actuator_acc0"][world].numpy(), m.actuator_acc0, rtol=2e-3)
-    env._reset_everyone()
+    env.reset()
 
 
 def test_mass_properties_are_drawn_once_by_default(flat_pair):
@@ -376,14 +376,14 @@ def test_mass_properties_are_drawn_once_by_default(flat_pair):
     payload, friction = dr.payload.clone(), dr.friction.clone()
     model_mass = env.sim.model_views["body_mass"].clone()
     assert payload.abs().min() > 0  # drawn at construction
-    env._reset_everyone()
+    env.reset()
     assert torch.equal(dr.payload, payload) and torch.equal(env.sim.model_views["body_mass"], model_mass)
     assert not torch.equal(dr.friction, friction)  # the rest is drawn at every reset
 
 
 def test_heavier_payload_raises_the_feet_contact_force(flat_pair):
     env = flat_pair
-    env._reset_everyone()
+    env.reset()
     env.domain_rand.payload.copy_(torch.tensor([-1.0, 3.0]))
     env.domain_rand.friction.fill_(1.0)  # a reset draws it anew: low friction lets the legs splay
     env.domain_rand.apply()
@@ -399,7 +399,7 @@ def test_heavier_payload_raises_the_feet_contact_force(flat_pair):
 
 def test_lower_friction_lets_a_pushed_robot_slide_further(flat_pair):
     env = flat_pair
-    env._reset_everyone()
+    env.reset()
     env.domain_rand.payload.zero_()
     env.domain_rand.friction.copy_(torch.tensor([0.2, 1.25]))
     env.domain_rand.apply()
@@ -449,7 +449,7 @@ def test_pushes_kick_the_base_on_each_envs_clock():
 # Robustness
 # ----------------------------------------------------------------------------------------------------
 def test_random_rollout_on_every_terrain_type_stays_finite(env):
-    env._reset_everyone()
+    env.reset()
     generator = torch.Generator().manual_seed(0)
     max_constraints = 0
     resets = 0

@@ -65,7 +65,7 @@ class LeggedRobot(VecEnv):
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
         self._set_gains()
-        self._reset_everyone()
+        self.reset()
 
     # ------------------------------------------------------------------------------------------------
     # Construction
@@ -439,11 +439,13 @@ class LeggedRobot(VecEnv):
     def load_curriculum_state(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
         """Continue the curricula of :meth:`curriculum_state`; none here."""
 
-    def _reset_everyone(self) -> None:
-        """Start a new episode in every env now (outside :meth:`step`), with its observations."""
+    def reset(self) -> TensorDict:
+        """Start a new episode in every env now (outside :meth:`step`, which resets the envs that end by itself),
+        e.g. to evaluate a policy from fresh episodes. Returns the observations, as :meth:`get_observations`."""
         everyone = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
         self._reset(everyone)
         self.obs = self._compute_observations(everyone)
+        return self.obs
 
     # Hooks for tasks (no-ops here; see tron1_env/tasks/rough.py).
     def _pre_physics_step(self) -> None:

@@ -154,7 +154,7 @@ class LeggedRobotRough(LeggedRobot):
         if self.terrain_curriculum is not None and self.cfg.curriculum.terrain.enabled and "terrain" in state:
             self.terrain_curriculum.load_state_dict(state["terrain"])
             self.episode_length_buf.zero_()  # no finished episodes: the reset below judges none
-            self._reset_everyone()
+            self.reset()
 
     # ------------------------------------------------------------------------------------------------
     def place_on_tiles(self, levels: torch.Tensor, cols: torch.Tensor) -> None:
@@ -168,7 +168,7 @@ class LeggedRobotRough(LeggedRobot):
                               "moves the robots off their tiles.")
         self.terrain_curriculum.place(levels.to(self.device), cols.to(self.device))
         self._after_physics_graph.reset()  # place() rebuilt the per-type weights that the episode log reads
-        self._reset_everyone()
+        self.reset()
 
     def _tracking_fraction(self) -> torch.Tensor:
         """[3] mean tracking reward per second of the envs' last finished episodes over its weight, for the
