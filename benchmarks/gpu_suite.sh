@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The GPU measurements of docs/benchmarks.md in one 10-minute call, on a GPU machine with the stack installed (see
 # ../shared/device/README.md), from the repository root:  bash benchmarks/gpu_suite.sh
-# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 545 s, the first
-# kernel compile included), so one failure or a slow step leaves the rest. The solver sweep, the 1024/8192-env
+# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 515 s, the first
+# kernel compile included: on a fresh machine it took most of 230 s of CUDA tests), so one failure or a slow step
+# leaves the rest. The torch.compile A/B of learning is its own call (docs/benchmarks.md, "Ready for the next machine"). The solver sweep, the 1024/8192-env
 # throughput and the mini-batch generator were measured on 2026-12-16 (docs/benchmarks.md) and are not repeated.
 set -u
 OUT=${OUT:-/tmp/bench}
@@ -11,18 +12,13 @@ export PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$OUT/gpu.txt"
 date -u +%FT%TZ | tee -a "$OUT/gpu.txt"
 git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
-timeout 240 python -m pytest -v --tb=short tests/test_env_cuda.py tests/test_barlow_cuda.py tests/test_device_and_sampling.py \
+timeout 300 python -m pytest -v --tb=short tests/test_env_cuda.py tests/test_barlow_cuda.py tests/test_device_and_sampling.py \
   2>&1 | tee "$OUT/cuda_tests.log"
 cd benchmarks
 timeout 60 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
   | tee "$OUT/step_flat.log"
 timeout 110 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
   2>&1 | tee "$OUT/step_rough.log"
-# The learning profile (where the learning time goes), then the models under torch.compile (rsl-rl's
-# torch_compile_mode; its first iteration compiles) against it.
-for limit_sets in "45 --profile" "90 --set train.torch_compile_mode=default"; do
-  read -r limit sets <<< "$limit_sets"
-  # shellcheck disable=SC2086 # $sets is one or two words
-  timeout "$limit" python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 \
-    --warmup 1 --env_steps 100 --device cuda:0 $sets 2>&1 | tee -a "$OUT/train_flat.log"
-done
+# The learning profile: where the learning time goes.
+timeout 45 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 --warmup 1 \
+  --env_steps 100 --device cuda:0 --profile 2>&1 | tee -a "$OUT/train_flat.log"
