@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The GPU measurements of docs/benchmarks.md in one 10-minute call, on a GPU machine with the stack installed (see
 # ../shared/device/README.md), from the repository root:  bash benchmarks/gpu_suite.sh
-# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 515 s, the first
-# kernel compile included: on a fresh machine it took most of 230 s of CUDA tests), so one failure or a slow step
-# leaves the rest. The torch.compile A/B of learning is its own call (docs/benchmarks.md, "Ready for the next machine"). The solver sweep, the 1024/8192-env
-# throughput and the mini-batch generator were measured on 2026-12-16 (docs/benchmarks.md) and are not repeated.
+# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 515 s, the first kernel
+# compile included: on a fresh machine it took most of 230 s of CUDA tests), so one failure or a slow step leaves the
+# rest. The torch.compile A/B of learning is a call of its own (docs/benchmarks.md, "Ready for the next machine").
+# The solver sweep, the 1024/8192-env throughput and the mini-batch generator were measured on 2026-12-16
+# (docs/benchmarks.md) and are not repeated.
 set -u
 OUT=${OUT:-/tmp/bench}
 mkdir -p "$OUT"

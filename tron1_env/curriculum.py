@@ -214,7 +214,7 @@ class TerrainCurriculum:
         (another ``num_envs``: the levels per terrain column keep their distribution). The envs move at their next
         reset. A state saved on columns of other terrain types (``terrain.types``, ``proportions``, ``num_cols``) is
         refused: its levels belong to other terrains (start such a run with ``--init_from`` instead)."""
-        saved_types = state.get("column_types")  # absent from checkpoints of before 2026-12-16 10:30 UTC
+        saved_types = state.get("column_types")  # older checkpoints lack it
         if saved_types is not None and list(saved_types) != self.column_types():
             raise ConfigError(f"The saved terrain curriculum is from columns of the types {list(saved_types)}, this "
                              f"terrain's columns are {self.column_types()}: start the run with --init_from instead.")
