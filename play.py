@@ -2,13 +2,15 @@
 
 Runs the deterministic policy on ``--num_envs`` envs (default 64) under one velocity command (``--command``,
 default 0.5 m/s forward), prints the metrics of :func:`barlowwalk.evaluate.evaluate`, and exports the policy
-(ONNX + TorchScript + JSON metadata) to ``exported/`` beside the checkpoint. ``--policy FILE.pt`` plays a checkpoint
+(ONNX + TorchScript + JSON metadata) to ``exported/`` beside the checkpoint (``exported_<name>/`` where ``exported/``
+holds another checkpoint's export). ``--policy FILE.pt`` plays a checkpoint
 file outside any run directory; ``--video out.mp4`` films env 0 offscreen, ``--viewer`` shows it in MuJoCo's viewer.
 ``python play.py --help`` lists the flags.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -30,6 +32,20 @@ def locate_checkpoint(args) -> tuple[Path, Path | None]:
         return Path(args.policy), None
     run_dir = find_run(args.log_root, args.task or DEFAULT_TASK, args.load_run)
     return find_checkpoint(run_dir, args.checkpoint), run_dir
+
+
+def default_export_dir(checkpoint_path: Path) -> Path:
+    """``exported/`` beside the checkpoint, unless it holds the export of another checkpoint file (the shipped flat
+    policy's, beside which other policies are kept, or another iteration's of a run): then ``exported_<name>/``, so
+    that playing one policy never replaces the export of another."""
+    out = checkpoint_path.parent / "exported"
+    try:
+        source = json.loads((out / "policy.json").read_text()).get("source_checkpoint")
+    except (OSError, ValueError):  # no export there yet, or an unreadable one: write (over) it
+        return out
+    if source and Path(source).name != checkpoint_path.name:
+        return checkpoint_path.parent / f"exported_{checkpoint_path.stem}"
+    return out
 
 
 def play_config(args, checkpoint: dict, run_dir: Path | None):
@@ -93,7 +109,7 @@ def main(argv: list[str] | None = None) -> None:
         checkpoint = read_checkpoint(checkpoint_path)
         run = play_config(args, checkpoint, run_dir)
         check_models_match(checkpoint, run.to_dict()["train"], checkpoint_path)
-        out_dir = Path(args.export_dir) if args.export_dir else checkpoint_path.parent / "exported"
+        out_dir = Path(args.export_dir) if args.export_dir else default_export_dir(checkpoint_path)
         if not args.no_export:
             validate.check_writable_dir(out_dir, "--export_dir")
         runner = BarlowRunner.build(run, device)

@@ -69,7 +69,8 @@ def play_parser() -> argparse.ArgumentParser:
     parser.add_argument("--video", metavar="OUT.mp4", help="film env 0 with a tracking camera (offscreen)")
     parser.add_argument("--viewer", action="store_true",
                         help="watch env 0 in MuJoCo's interactive viewer, in real time (needs a display)")
-    parser.add_argument("--export_dir", help="where to export the policy (default: exported/ beside the checkpoint)")
+    parser.add_argument("--export_dir", help="where to export the policy (default: exported/ beside the checkpoint, or "
+                        "exported_<name>/ where exported/ holds another checkpoint's export)")
     parser.add_argument("--no_export", action="store_true", help="do not export the policy")
     return parser
 

@@ -8,6 +8,7 @@ of the same config machinery.
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import re
 import shutil
@@ -330,6 +331,13 @@ def test_play_policy_file_outside_a_run_directory(trained, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "Evaluation: 2 envs x 5 steps" in out and "distance" in out
     assert (policy.parent / "exported" / "policy.onnx").is_file()
+    # Another policy beside it exports to its own folder: the first export stays.
+    other = policy.parent / "runner.pt"
+    shutil.copy(run_dir / "model_1.pt", other)
+    play.main(["--policy", str(other), "--num_envs", "2", "--num_steps", "5"])
+    assert f"{policy.parent / 'exported_runner'}" in capsys.readouterr().out
+    assert json.loads((policy.parent / "exported" / "policy.json").read_text())["source_checkpoint"] == str(policy)
+    assert (policy.parent / "exported_runner" / "policy.onnx").is_file()
 
 
 def test_train_in_chunks_starts_from_a_checkpoint_file(trained, tmp_path):
