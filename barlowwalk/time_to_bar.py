@@ -7,8 +7,9 @@ under the forward command ``--command`` (default 0.5 m/s) on ``--num_envs`` envs
 of the maximum, linear-velocity error below 0.2 m/s and yaw-rate error below 0.3 rad/s over the first 50 steps after
 the command. The checkpoints of the run directories (a run resumed across several, in training order) are
 evaluated in iteration order (every ``--every``-th one), each on one env built once from the first checkpoint's
-config (:func:`barlowwalk.loading.load_policy`), until one passes; the training minutes and env steps up to its iteration come from the runs' TensorBoard
-events (:mod:`barlowwalk.curves`). The bar is tron1_flat's: a tron1_rough run is played on its own terrain.
+config (:func:`barlowwalk.loading.load_policy`), until one passes; the training minutes and env steps up to its
+iteration come from the runs' TensorBoard events (:mod:`barlowwalk.curves`). The bar is tron1_flat's: a tron1_rough
+run is played on its own terrain.
 """
 
 from __future__ import annotations
@@ -58,9 +59,10 @@ def time_to_bar(run_dirs: list[str | Path], device: str = "cpu", num_envs: int =
     from barlowwalk.loading import load_policy
 
     found = run_checkpoints(run_dirs)
+    latest = next(reversed(found))
     iterations = list(found)[::every]
-    if iterations[-1] != list(found)[-1]:
-        iterations.append(list(found)[-1])  # the latest checkpoint is always judged
+    if iterations[-1] != latest:
+        iterations.append(latest)  # the latest checkpoint is always judged
     curves = read_curves(run_dirs)
     minutes, steps = wall_clock_minutes(curves), env_steps(curves)
 
