@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The GPU measurements of docs/benchmarks.md in one 10-minute call, on a GPU machine with the stack installed (see
 # ../shared/device/README.md), from the repository root:  bash benchmarks/gpu_suite.sh
-# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 565 s, the first kernel
-# compile included: on a fresh machine it took most of 230 s of CUDA tests), so one failure or a slow step leaves the
-# rest. The torch.compile A/B of learning is a call of its own (docs/benchmarks.md, "Ready for the next machine").
+# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 550 s: enough with Warp's
+# kernel cache staged, not for a cold compile), so one failure or a slow step leaves the rest. The learning profile
+# (`train_throughput.py --profile`) and the torch.compile A/B of learning are calls of their own (docs/benchmarks.md,
+# "Ready for the next machine").
 # The solver sweep, the 1024/8192-env throughput and the mini-batch generator were measured on 2026-12-16
 # (docs/benchmarks.md) and are not repeated.
 set -u
@@ -13,22 +14,28 @@ export PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$OUT/gpu.txt"
 date -u +%FT%TZ | tee -a "$OUT/gpu.txt"
 git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
-# The CUDA tests in four groups, the costliest last, so that one slow test leaves the others' results (twice a
+# Compile the kernels of both tasks first (64 envs, a few steps), each with its own limit, and keep Warp's cache in
+# $OUT to stage on the next machine (../shared/device/README.md): on a cold cache the compile takes minutes, most of
+# it the heightfield collision of tron1_rough, and the tests below would spend their limits on it.
+timeout 60 python benchmarks/env_throughput.py --task tron1_flat --num_envs 64 --steps 5 --warmup 5 2>&1 \
+  | tail -1 | tee "$OUT/warmup.log"
+timeout 90 python benchmarks/env_throughput.py --task tron1_rough --num_envs 64 --steps 5 --warmup 5 2>&1 \
+  | tail -1 | tee -a "$OUT/warmup.log"
+[[ -n "${WARP_CACHE_PATH:-}" ]] && tar czf "$OUT/warpcache.tgz" -C "$(dirname "$WARP_CACHE_PATH")" \
+  "$(basename "$WARP_CACHE_PATH")"
+# The CUDA tests in four groups, the rough ones last, so that one slow test leaves the others' results (twice a
 # limit ended the run inside test_captured_step_matches_eager[post_physics-tron1_rough]): SIGINT lets pytest print
-# its summary, and faulthandler_timeout dumps every thread's stack of a test that runs longer than 60 s.
+# its summary, and faulthandler_timeout dumps every thread's stack of a test that runs longer than 45 s.
 cuda_tests() {
-  timeout -s INT "$1" python -m pytest -v --tb=short -p no:cacheprovider -o faulthandler_timeout=60 "${@:2}" 2>&1 \
+  timeout -s INT "$1" python -m pytest -v --tb=short -p no:cacheprovider -o faulthandler_timeout=45 "${@:2}" 2>&1 \
     | tee -a "$OUT/cuda_tests.log"
 }
-cuda_tests 80 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
-cuda_tests 100 tests/test_env_cuda.py -k "not tron1_rough"
-cuda_tests 80 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default
-cuda_tests 90 tests/test_env_cuda.py -k "tron1_rough and post_physics"
+cuda_tests 70 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
+cuda_tests 80 tests/test_env_cuda.py -k "not tron1_rough"
+cuda_tests 60 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default
+cuda_tests 70 tests/test_env_cuda.py -k "tron1_rough and post_physics"
 cd benchmarks
-timeout 60 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
+timeout 50 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
   | tee "$OUT/step_flat.log"
-timeout 110 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
+timeout 70 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
   2>&1 | tee "$OUT/step_rough.log"
-# The learning profile: where the learning time goes.
-timeout 45 python train_throughput.py --task tron1_flat --algo barlow --num_envs 4096 --iterations 3 --warmup 1 \
-  --env_steps 100 --device cuda:0 --profile 2>&1 | tee -a "$OUT/train_flat.log"
