@@ -274,8 +274,8 @@ def test_curricula_continue_from_a_checkpoint(env, tmp_path):
     with pytest.raises(ValueError, match="no env on column"):
         terrain.load_state_dict({"levels": torch.zeros(3, dtype=torch.long), "cols": torch.zeros(3, dtype=torch.long)})
     # Levels saved on columns of other terrain types (another `proportions`) are refused, naming both grids.
-    assert before["terrain"]["column_types"] == terrain.column_types() == list(env.terrain.tile_types)
-    other = dict(before["terrain"], column_types=terrain.column_types()[::-1])
+    assert before["terrain"]["column_types"] == terrain.column_types == list(env.terrain.tile_types)
+    other = dict(before["terrain"], column_types=terrain.column_types[::-1])
     with pytest.raises(ValueError, match="--init_from"):
         terrain.load_state_dict(other)
     env.load_curriculum_state(before)

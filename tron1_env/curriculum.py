@@ -102,6 +102,7 @@ class TerrainCurriculum:
         commanded_xy: [N, 2] the displacement its commands asked for so far in the episode (:meth:`accumulate`).
         origins: [num_levels, num_cols, 3] tile centres (x, y, ground height).
         type_names: terrain types that have envs, in ``terrain.cfg.types`` order.
+        column_types: terrain type of each column of the grid (``terrain.tile_types``).
     """
 
     def __init__(
@@ -123,6 +124,7 @@ class TerrainCurriculum:
         max_init = cfg.max_init_level if cfg.enabled else self.num_levels - 1
         self.col_type_ids = torch.as_tensor(terrain.col_type_ids, device=device)
         self.all_type_names = list(terrain.cfg.types)
+        self.column_types = list(terrain.tile_types)
         self.levels, self.cols = assign_tiles(num_envs, self.num_levels, num_cols, max_init, device, generator)
         self.start_xy = torch.zeros(num_envs, 2, device=device)
         self.commanded_xy = torch.zeros(num_envs, 2, device=device)
@@ -202,11 +204,7 @@ class TerrainCurriculum:
     def state_dict(self) -> dict[str, torch.Tensor | list[str]]:
         """What a resumed run needs to continue the curriculum: every env's tile (CPU tensors) and the terrain type
         of every column, which the levels are only valid for."""
-        return {"levels": self.levels.cpu(), "cols": self.cols.cpu(), "column_types": self.column_types()}
-
-    def column_types(self) -> list[str]:
-        """Terrain type of each column of the grid."""
-        return [self.all_type_names[k] for k in self.col_type_ids.tolist()]
+        return {"levels": self.levels.cpu(), "cols": self.cols.cpu(), "column_types": list(self.column_types)}
 
     def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
         """Continue the curriculum of :meth:`state_dict`: each env takes the level of the saved env with its index
@@ -215,9 +213,9 @@ class TerrainCurriculum:
         reset. A state saved on columns of other terrain types (``terrain.types``, ``proportions``, ``num_cols``) is
         refused: its levels belong to other terrains (start such a run with ``--init_from`` instead)."""
         saved_types = state.get("column_types")  # older checkpoints lack it
-        if saved_types is not None and list(saved_types) != self.column_types():
+        if saved_types is not None and list(saved_types) != self.column_types:
             raise ConfigError(f"The saved terrain curriculum is from columns of the types {list(saved_types)}, this "
-                             f"terrain's columns are {self.column_types()}: start the run with --init_from instead.")
+                             f"terrain's columns are {self.column_types}: start the run with --init_from instead.")
         levels, cols = state["levels"].to(self.levels.device), state["cols"].to(self.cols.device)
         if levels.shape == self.levels.shape and torch.equal(cols, self.cols):
             self.levels.copy_(levels.clamp(0, self.num_levels - 1))
