@@ -17,6 +17,7 @@ import tron1_env
 from mujoco_reference import lowest_sole_corner
 from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, Pusher, PushCfg
 from tron1_env.domain_rand import dampratio_to_solref, restitution_to_dampratio
+from tron1_env.legged_robot import ground_probe_offsets
 from tron1_env.utils.config import ConfigError
 from tron1_env.utils.math import quat_from_yaw
 
@@ -312,6 +313,34 @@ def test_height_samples_and_feet_heights_read_the_terrain(env, terrain_type, yaw
     soles = env.sole_pos[0].numpy().astype(np.float64)
     under = terrain_height(env.sim.mjm, soles[:, :2])
     np.testing.assert_allclose(env.feet_height[0].numpy(), soles[:, 2] - under, atol=1e-4)
+    env.reset()
+
+
+def test_foot_height_over_the_highest_ground_near_the_sole(env):
+    """With ``foot_height_radius`` the feet heights are taken above the highest of MuJoCo's ground at 17 points
+    around each sole; walking up stairs, that is the next tread before the sole has crossed the riser."""
+    assert env.foot_height_probes.shape == (1, 2)  # the task's default: the ground right under the sole
+    env.reset()
+    col, level = env.terrain.tile_types.index("stairs_up"), env.cfg.terrain.num_levels - 1
+    env.sim.qpos[:, 0:3] = torch.as_tensor(env.terrain.env_origins[level, col]) + torch.tensor([0.0, 0.0, 0.9])
+    env.sim.qpos[:, 0] += torch.linspace(0.6, 1.7, N)  # outwards over the platform's edge and the first risers
+    env.sim.qpos[:, 3:7] = torch.tensor([1.0, 0.0, 0.0, 0.0])
+    env.sim.forward()
+    default, offsets = env.foot_height_probes, ground_probe_offsets(0.15, env.device)
+    try:
+        env.foot_height_probes = offsets
+        env._update_state()
+    finally:
+        env.foot_height_probes = default
+
+    soles = env.sole_pos.numpy().astype(np.float64)  # [N, 2, 3]
+    probes = soles[:, :, None, :2] + offsets.numpy()  # [N, 2, 17, 2]
+    assert np.linalg.norm(offsets.numpy(), axis=-1).max() == pytest.approx(0.15)
+    highest = terrain_height(env.sim.mjm, probes.reshape(-1, 2)).reshape(N, 2, -1).max(axis=-1)
+    np.testing.assert_allclose(env.feet_height.numpy(), soles[..., 2] - highest, atol=1e-4)
+    under = terrain_height(env.sim.mjm, soles[..., :2].reshape(-1, 2)).reshape(N, 2)
+    riser = env.cfg.terrain.stair_height[0] + env.cfg.terrain.stair_height[1] * env.terrain.difficulties[level]
+    assert (highest - under > 0.9 * riser).any(), "some soles should stand just before a riser"
     env.reset()
 
 

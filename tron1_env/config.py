@@ -187,6 +187,10 @@ class RewardsCfg:
     """Swing-foot height the feet_clearance term pulls towards (m)."""
     swing_height_target: float = 0.1
     """Swing-foot height of the feet_swing_height term (m, Table IV's 0.1)."""
+    foot_height_radius: float = 0.0
+    """The foot height of both terms is taken above the highest ground within this distance of the sole centre (m;
+    0: the ground right under it). The paper does not say over which ground; with the point under the sole a swing
+    foot 0.1 m above a tread meets a riser of more than 0.1 m (docs/rough_curriculum.md, section 9)."""
     max_contact_force: float = 300.0
     """Foot contact force above which feet_contact_forces penalizes (N; ~1.5 x body weight)."""
     feet_air_time_target: float = 0.5

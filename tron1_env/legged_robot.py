@@ -36,6 +36,16 @@ class FlatGround:
         return torch.zeros(points_xy.shape[:-1], device=points_xy.device)
 
 
+def ground_probe_offsets(radius: float, device: torch.device) -> torch.Tensor:
+    """``[P, 2]`` (x, y) offsets around a point at which to sample the ground: the point itself, and for
+    ``radius > 0`` two rings of eight, at ``radius`` and ``radius / 2`` (P = 17)."""
+    if radius <= 0.0:
+        return torch.zeros(1, 2, device=device)
+    angles = torch.arange(8, device=device) * (math.pi / 4)
+    ring = torch.stack([angles.cos(), angles.sin()], dim=-1)
+    return torch.cat([torch.zeros(1, 2, device=device), ring * radius, ring * (radius / 2)])
+
+
 class LeggedRobot(VecEnv):
     """A legged robot task for rsl-rl: ``step(actions) -> (obs, rewards, dones, extras)``.
 
@@ -172,6 +182,7 @@ class LeggedRobot(VecEnv):
         self.kp = torch.tensor(cfg.robot.kp, device=dev).repeat(n, 1)
         self.kd = torch.tensor(cfg.robot.kd, device=dev).repeat(n, 1)
         self.sole_offset = torch.tensor(cfg.robot.sole_offset, device=dev)
+        self.foot_height_probes = ground_probe_offsets(cfg.rewards.foot_height_radius, dev)
         self.env_origins = zeros(n, 3)
         self._episode_length = zeros(n, dtype=torch.long)
         self.reset_buf = zeros(n, dtype=torch.bool)
@@ -327,7 +338,8 @@ class LeggedRobot(VecEnv):
         foot_pos = sim.xpos[:, self.foot_bodies]  # [N, 2, 3]
         foot_rot = sim.xmat[:, self.foot_bodies]  # [N, 2, 3, 3]
         self.sole_pos = foot_pos + torch.einsum("nfij,j->nfi", foot_rot, self.sole_offset)
-        self.feet_height = self.sole_pos[..., 2] - self.ground.sample(self.sole_pos[..., :2])
+        probes = self.sole_pos[..., :2].unsqueeze(-2) + self.foot_height_probes  # [N, 2, P, 2]
+        self.feet_height = self.sole_pos[..., 2] - self.ground.sample(probes).amax(dim=-1)
         cvel = sim.cvel[:, self.foot_bodies]  # velocity of the point at the root's subtree CoM, moving with the foot
         lever = self.sole_pos - sim.subtree_com[:, self.base_body].unsqueeze(1)
         self.feet_vel = cvel[..., 3:6] + torch.cross(cvel[..., 0:3], lever, dim=-1)
