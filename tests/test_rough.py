@@ -97,6 +97,8 @@ def test_switches_and_range_checks():
     assert DomainRandomizer.per_world_fields(DomainRandCfg(enabled=False)) == ()
     with pytest.raises(ConfigError, match=r"domain_rand\.friction"):
         DomainRandCfg(friction=[1.0, 0.5])
+    with pytest.raises(ConfigError, match=r"rewards\.foot_height_radius"):
+        tron1_env.load_cfg("tron1_rough", {"rewards.foot_height_radius": -0.1})
     with pytest.raises(ConfigError, match=r"domain_rand\.kp_scal"):
         tron1_env.load_cfg("tron1_rough", {"domain_rand.kp_scal": [1, 1]})
     off = tron1_env.make("tron1_rough", num_envs=2, device="cpu", **{"domain_rand.enabled": False}, **SMALL_TERRAIN)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from tron1_env.terrain import TerrainCfg
+from tron1_env.utils.config import ConfigError
 
 
 @dataclass
@@ -202,6 +203,10 @@ class RewardsCfg:
     """The same threshold for feet_contact_number (Table IV's F_z > 5)."""
     only_positive_rewards: bool = True
     """Clip the total reward at zero from below (legged_gym), which stops early training learning to die."""
+
+    def __post_init__(self) -> None:
+        if not self.foot_height_radius >= 0.0:
+            raise ConfigError(f"'rewards.foot_height_radius' must be >= 0 (m), got {self.foot_height_radius}.")
 
 
 @dataclass
