@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU measurements of docs/benchmarks.md in one 10-minute call, on a GPU machine with the stack installed (see
 # ../shared/device/README.md), from the repository root:  bash benchmarks/gpu_suite.sh
-# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 550 s: enough with Warp's
+# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 570 s: enough with Warp's
 # kernel cache staged, not for a cold compile), so one failure or a slow step leaves the rest. The learning profile
 # (`train_throughput.py --profile`) and the torch.compile A/B of learning are calls of their own (docs/benchmarks.md,
 # "Ready for the next machine").
@@ -31,7 +31,7 @@ cuda_tests() {
     | tee -a "$OUT/cuda_tests.log"
 }
 cuda_tests 70 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
-cuda_tests 80 tests/test_env_cuda.py -k "not tron1_rough"
+cuda_tests 100 tests/test_env_cuda.py -k "not tron1_rough"  # with one torch.compile
 cuda_tests 60 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default
 cuda_tests 70 tests/test_env_cuda.py -k "tron1_rough and post_physics"
 cd benchmarks

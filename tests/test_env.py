@@ -316,3 +316,32 @@ def test_sensors_run_in_the_last_substep_only_with_the_same_results(env):
     assert (sim.sensordata[:, env.foot_sensor_cols[:, 0]] > 0).any(), "no foot contact: the sensors were not tested"
     for name, array in arrays.items():
         assert torch.equal(fast[name], array), name
+
+
+def test_action_history_holds_the_last_two_actions(env):
+    env.reset()
+    first, second = torch.full((N, 8), 0.1), torch.full((N, 8), -0.2)
+    env.step(first)
+    env.step(second)
+    assert torch.equal(env.last_actions, second) and torch.equal(env.last_last_actions, first)
+
+
+def test_compiled_post_physics_matches_eager():
+    """``sim.compile_torch``: the same rewards, terminations, observations and episode log as the eager code, step by
+    step through random actions, falls and resets (inductor reorders float sums: rewards agree to rounding)."""
+    eager, compiled = (tron1_env.make("tron1_flat", num_envs=8, device="cpu", seed=3, **{"sim.compile_torch": flag})
+                       for flag in (False, True))
+    generator = torch.Generator().manual_seed(0)
+    dones_seen = 0
+    for _ in range(40):
+        actions = torch.randn(8, 8, generator=generator)
+        (obs_e, rew_e, done_e, info_e), (obs_c, rew_c, done_c, info_c) = eager.step(actions), compiled.step(actions)
+        torch.testing.assert_close(rew_c, rew_e, rtol=1e-5, atol=1e-6)
+        assert torch.equal(done_c, done_e)
+        for key in obs_e.keys():
+            torch.testing.assert_close(obs_c[key], obs_e[key], rtol=1e-5, atol=1e-6)
+        for key, value in info_e["episode"].items():
+            torch.testing.assert_close(info_c["episode"][key], value, rtol=1e-5, atol=1e-6, msg=key)
+        torch.testing.assert_close(compiled.action_history, eager.action_history)
+        dones_seen += int(done_e.sum())
+    assert dones_seen > 0  # the comparison went through resets

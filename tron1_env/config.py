@@ -84,6 +84,11 @@ class SimCfg:
     ops, most of a step's host time on a GPU: tron1_flat's step at 4096 envs takes 5.3 ms instead of 9.5 on an H200,
     docs/benchmarks.md). Checked against the eager code on a GPU by ``tests/test_env_cuda.py``; tasks that recompute
     mass constants at every reset run those steps eagerly."""
+    compile_torch: bool = False
+    """Compile ``LeggedRobot._post_physics`` (state, terminations, rewards: ~300 aten ops per step) with
+    ``torch.compile``: inductor fuses them into one kernel on the CPU and a few on CUDA, which the CUDA graph of the
+    step then captures. Compiling takes ~15 s at start. Off by default until it is measured on a GPU
+    (docs/benchmarks.md); ``tests/test_env.py`` checks it against the eager code on the CPU."""
 
 
 @dataclass

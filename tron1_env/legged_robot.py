@@ -71,7 +71,8 @@ class LeggedRobot(VecEnv):
         self._prepare_rewards()
         capture = cfg.sim.capture_torch
         whole_step = capture and cfg.sim.capture_resets and self._resets_capturable()
-        self._post_physics_graph = GraphedCall(self._post_physics, self.device, capture and not whole_step, owner=self)
+        post_physics = torch.compile(self._post_physics, dynamic=False) if cfg.sim.compile_torch else self._post_physics
+        self._post_physics_graph = GraphedCall(post_physics, self.device, capture and not whole_step, owner=self)
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
         self._set_gains()
@@ -188,8 +189,8 @@ class LeggedRobot(VecEnv):
         self.reset_buf = zeros(n, dtype=torch.bool)
         self.time_out_buf = zeros(n, dtype=torch.bool)
         self.actions = zeros(n, a)
-        self.last_actions = zeros(n, a)
-        self.last_last_actions = zeros(n, a)
+        self.action_history = zeros(n, 2, a)  # a_{t-1}, a_{t-2}
+        self.last_actions, self.last_last_actions = self.action_history[:, 0], self.action_history[:, 1]
         self.last_joint_vel = zeros(n, a)
         self.last_base_vel = zeros(n, 6)
         self.commands = zeros(n, 3)
@@ -389,8 +390,9 @@ class LeggedRobot(VecEnv):
     def _end_of_step_bookkeeping(self) -> None:
         self.feet_air_time *= ~(self.contacts | self.last_contacts)
         self.last_contacts.copy_(self.contacts)
-        self.last_last_actions.copy_(self.last_actions)
-        self.last_actions.copy_(self.actions)
+        # One write for both: with sim.compile_torch, `last_last.copy_(last); last.copy_(actions)` would put the new
+        # a_{t-1} into a_{t-2} (inductor drops the copy of an input mutated later: pytorch/pytorch#198131).
+        self.action_history.copy_(torch.stack([self.actions, self.last_actions], dim=1))
         self.last_joint_vel.copy_(self.joint_vel)
         self.last_base_vel.copy_(torch.cat([self.base_lin_vel, self.base_ang_vel], dim=1))
 
