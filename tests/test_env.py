@@ -326,10 +326,12 @@ def test_action_history_holds_the_last_two_actions(env):
     assert torch.equal(env.last_actions, second) and torch.equal(env.last_last_actions, first)
 
 
-def test_compiled_post_physics_matches_eager():
-    """``sim.compile_torch``: the same rewards, terminations, observations and episode log as the eager code, step by
-    step through random actions, falls and resets (inductor reorders float sums: rewards agree to rounding)."""
-    eager, compiled = (tron1_env.make("tron1_flat", num_envs=8, device="cpu", seed=3, **{"sim.compile_torch": flag})
+@pytest.mark.parametrize("task", ["tron1_flat", "tron1_rough"])
+def test_compiled_step_matches_eager(task):
+    """``sim.compile_torch``: the same rewards, terminations, observations and episode log (with the curricula's on
+    tron1_rough) as the eager code, step by step through random actions, falls and resets (inductor reorders float
+    sums: rewards agree to rounding)."""
+    eager, compiled = (tron1_env.make(task, num_envs=8, device="cpu", seed=3, **{"sim.compile_torch": flag})
                        for flag in (False, True))
     generator = torch.Generator().manual_seed(0)
     dones_seen = 0
