@@ -435,9 +435,9 @@ class LeggedRobot(VecEnv):
         self.sim.kinematics()
         lift = self.cfg.robot.spawn_clearance - self._lowest_sole_clearance()
         self.sim.qpos[:, 2] += torch.where(mask, lift, torch.zeros_like(lift))
-        for buf in (self.actions, self.last_actions, self.last_last_actions, self.last_joint_vel,
-                    self.last_base_vel, self.feet_air_time):
+        for buf in (self.actions, self.last_joint_vel, self.last_base_vel, self.feet_air_time):
             buf.masked_fill_(m, 0.0)
+        self.action_history.masked_fill_(m.unsqueeze(2), 0.0)  # last_actions and last_last_actions
         self.last_contacts.masked_fill_(m, False)
         self.episode_length_buf.masked_fill_(mask, 0)
         for episode_sum in self.episode_sums.values():
