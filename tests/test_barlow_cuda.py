@@ -60,3 +60,38 @@ def test_export_from_cuda_actor(tmp_path, algo):
         expected = actor(obs).cpu().numpy()
     actions = onnxruntime.InferenceSession(onnx_path, providers=["CPUExecutionProvider"]).run(["actions"], feeds)[0]
     np.testing.assert_allclose(actions, expected, atol=1e-3)  # GPU (TF32-capable) vs CPU arithmetic
+
+
+def copy_rollout(source, target) -> None:
+    """Put ``source``'s stored rollout into ``target``'s storage, in place (its graphs read those addresses)."""
+    src, dst = source.alg.storage, target.alg.storage
+    dst.observations.copy_(src.observations)
+    for name in ("actions", "rewards", "dones", "values", "actions_log_prob", "returns"):
+        getattr(dst, name).copy_(getattr(src, name))
+    for mine, theirs in zip((*dst.distribution_params, *dst.saved_hidden_state_a, *dst.saved_hidden_state_c),
+                            (*src.distribution_params, *src.saved_hidden_state_a, *src.saved_hidden_state_c)):
+        mine.copy_(theirs)
+    dst.advantages = src.advantages.clone()
+
+
+def test_graphed_update_is_the_eager_rollout_update():
+    """``update_mode: graph`` (eager first update, then one CUDA graph per mini-batch) against the eager rollout
+    form on the same rollouts: the same losses, learning rate and parameters after each of four updates (the
+    projector left out, see tests/test_rollout_update.py)."""
+    eager = make_runner("barlow", num_envs=256, device="cuda", overrides={"algorithm.update_mode": "rollout"})
+    graphed = make_runner("barlow", num_envs=256, device="cuda", overrides={"algorithm.update_mode": "graph"})
+    graphed.alg.actor.load_state_dict(eager.alg.actor.state_dict())
+    graphed.alg.critic.load_state_dict(eager.alg.critic.state_dict())
+    for update in range(4):
+        collect_rollout(eager)
+        collect_rollout(graphed)
+        copy_rollout(eager, graphed)
+        want, got = eager.alg.update(), graphed.alg.update()
+        for key in want:
+            assert got[key] == pytest.approx(want[key], rel=1e-4, abs=1e-6), (update, key)
+        assert graphed.alg.learning_rate == pytest.approx(eager.alg.learning_rate, rel=1e-5)
+        for model, ref in ((graphed.alg.actor, eager.alg.actor), (graphed.alg.critic, eager.alg.critic)):
+            for (name, value), expected in zip(model.state_dict().items(), ref.state_dict().values()):
+                if not name.startswith("projector."):
+                    torch.testing.assert_close(value, expected, rtol=1e-4, atol=1e-5, msg=f"update {update}: {name}")
+    assert graphed.alg.rollout_update.graphs is not None and len(graphed.alg.rollout_update.graphs) == 4

@@ -34,6 +34,7 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import unpad_trajectories
 
+from barlow_rsl.algorithms.rollout_update import UPDATE_MODES, RolloutUpdate
 from barlow_rsl.storage import TrajectoryRolloutStorage
 
 SUPPORTED_RSL_RL_VERSION = "5.5.1"
@@ -92,7 +93,10 @@ class AuxLossPPO(PPO):
 
     aux_loss_name: str = "aux"
 
-    def __init__(self, *args, aux_loss_coef: float = 1.0, symmetry_cfg: dict | None = None, **kwargs) -> None:
+    def __init__(self, *args, aux_loss_coef: float = 1.0, update_mode: str = "trajectories",
+                 symmetry_cfg: dict | None = None, **kwargs) -> None:
+        if update_mode not in UPDATE_MODES:
+            raise ValueError(f"algorithm.update_mode must be one of {UPDATE_MODES}, got {update_mode!r}.")
         if symmetry_cfg is not None:
             raise ValueError(f"{type(self).__name__} uses PPO's symmetry slot for its own loss: no symmetry_cfg.")
         installed = importlib.metadata.version("rsl-rl-lib")
@@ -106,6 +110,8 @@ class AuxLossPPO(PPO):
             self.storage.__class__ = TrajectoryRolloutStorage  # the same batches, without per-trajectory copies
         self.aux_loss_coef = float(aux_loss_coef)
         self.symmetry = AuxLossSlot(self._batch_aux_loss, self.aux_loss_coef)  # type: ignore[assignment]
+        self.update_mode = update_mode
+        self.rollout_update = None if update_mode == "trajectories" else RolloutUpdate(self, update_mode == "graph")
 
     def compute_aux_loss(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """Auxiliary loss on the valid samples of a mini-batch.
@@ -124,7 +130,10 @@ class AuxLossPPO(PPO):
         raise NotImplementedError
 
     def update(self) -> dict[str, float]:
-        """PPO's update; the slot's loss is renamed to :attr:`aux_loss_name` and its statistics added."""
+        """PPO's update; the slot's loss is renamed to :attr:`aux_loss_name` and its statistics added. With
+        ``update_mode`` ``rollout`` or ``graph``, the same update in :class:`RolloutUpdate`'s form."""
+        if self.rollout_update is not None:
+            return self.rollout_update.update()
         slot: AuxLossSlot = self.symmetry  # type: ignore[assignment]
         slot.reset_stats()
         loss_dict = super().update()

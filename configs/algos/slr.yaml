@@ -52,6 +52,7 @@ algorithm:
   desired_kl: 0.01
   normalize_advantage_per_mini_batch: false
   use_mixed_precision: false
+  update_mode: trajectories  # rollout / graph need recurrent models (barlow.yaml)
   triplet_coef: 1.0e-3
   triplet_margin: 1.0
   triplet_form: slr                # slr (authors' code: pull + squared-distance hinge) | standard (triplet margin loss)

@@ -1,0 +1,99 @@
+"""The rollout form of the recurrent PPO update (``algorithm.update_mode: rollout``) is rsl-rl's update."""
+
+from barlow_synthetic_env import collect_rollout, make_runner, single_thread_torch  # noqa: F401
+
+import pytest
+import torch
+from rsl_rl.modules import RNN
+from rsl_rl.utils import split_and_pad_trajectories
+
+from barlow_rsl.modules.rollout_rnn import RolloutHidden, RolloutRNN
+
+
+@pytest.mark.parametrize("rnn_type, layers, done_rate", [("gru", 1, 0.15), ("lstm", 2, 0.3), ("gru", 2, 1.0)])
+def test_rnn_over_the_rollout_is_rsl_rls_rnn_over_padded_trajectories(rnn_type, layers, done_rate):
+    """Outputs and weight gradients, with recorded states that are not zero at trajectory starts."""
+    T, B, D, H = 9, 6, 5, 4
+    g = torch.Generator().manual_seed(0)
+    torch.manual_seed(0)
+    rnn = RNN(D, H, layers, rnn_type)
+    x = torch.randn(T, B, D, generator=g)
+    dones = torch.rand(T, B, 1, generator=g) < done_rate
+    dones[:, 0] = False  # one env without an episode end
+    saved = [torch.randn(T, layers, B, H, generator=g) for _ in range(2 if rnn_type == "lstm" else 1)]
+    starts = torch.ones(T, B, dtype=torch.bool)
+    starts[1:] = dones[:-1, :, 0]
+
+    padded, masks = split_and_pad_trajectories(x, dones)
+    first = [s.permute(2, 0, 1, 3)[starts.T].transpose(1, 0).contiguous() for s in saved]  # rsl-rl's generator
+    expected = rnn(padded, masks, first[0] if len(first) == 1 else tuple(first))
+    expected_grads = torch.autograd.grad(expected.square().sum(), list(rnn.parameters()))
+
+    rnn.__class__ = RolloutRNN
+    out = rnn(x, starts, RolloutHidden(starts, tuple(saved)))
+    grads = torch.autograd.grad(out.square().sum(), list(rnn.parameters()))
+    torch.testing.assert_close(out, expected, rtol=1e-5, atol=1e-6)
+    for got, want in zip(grads, expected_grads):
+        torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5)
+    assert out.shape == (T, B, H)
+
+
+def run_updates(algo: str, mode: str, updates: int = 2):
+    runner = make_runner(algo, num_envs=18, overrides={"algorithm.update_mode": mode})  # 18 envs: 2 left over
+    losses = []
+    for _ in range(updates):
+        collect_rollout(runner)
+        losses.append(runner.alg.update())
+    return runner, losses
+
+
+@pytest.mark.parametrize("algo", ["ppo_no_barlow", "barlow"])
+def test_rollout_update_is_rsl_rls_update(algo):
+    """Two whole updates (5 epochs x 4 mini-batches, episode ends in both rollouts) from the same seed: the same
+    losses, learning rate, parameters and optimizer state. The projector of ``barlow`` is left out: the Barlow loss
+    standardises u over the batch, so the gradient of its last bias is rounding noise, which Adam (dividing by the
+    root of the second moment) turns into steps of the learning rate in either direction."""
+    reference, expected = run_updates(algo, "trajectories")
+    runner, losses = run_updates(algo, "rollout")
+    assert reference.alg.storage.dones.sum() > 0
+    for got, want in zip(losses, expected):
+        assert got.keys() == want.keys()
+        for key in want:
+            assert got[key] == pytest.approx(want[key], rel=1e-5, abs=1e-6), key
+    assert runner.alg.learning_rate == pytest.approx(reference.alg.learning_rate, rel=1e-6)
+    assert runner.alg.learning_rate != 1e-3  # the KL adapted it
+    for model, ref in ((runner.alg.actor, reference.alg.actor), (runner.alg.critic, reference.alg.critic)):
+        for (name, got), want in zip(model.state_dict().items(), ref.state_dict().values()):
+            if algo == "barlow" and name.startswith("projector."):
+                continue
+            torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5, msg=name)
+    got_state, want_state = runner.alg.optimizer.state_dict(), reference.alg.optimizer.state_dict()
+    (got_group,), (want_group,) = got_state["param_groups"], want_state["param_groups"]
+    assert isinstance(got_group["lr"], float)  # a float again: rsl-rl's checkpoint format
+    assert got_group.pop("lr") == pytest.approx(want_group.pop("lr"), rel=1e-6) and got_group == want_group
+    if algo == "ppo_no_barlow":
+        for index, state in want_state["state"].items():
+            for key, value in state.items():
+                torch.testing.assert_close(got_state["state"][index][key].cpu(), value.cpu(), rtol=1e-4, atol=1e-6)
+
+
+def test_rollout_update_trains_on_from_a_checkpoint(tmp_path):
+    runner, _ = run_updates("barlow", "rollout", updates=1)
+    runner.save(str(tmp_path / "model.pt"))
+    for mode in ("trajectories", "rollout"):
+        resumed = make_runner("barlow", num_envs=18, overrides={"algorithm.update_mode": mode})
+        resumed.load(str(tmp_path / "model.pt"))
+        assert resumed.alg.learning_rate == pytest.approx(runner.alg.learning_rate)
+        collect_rollout(resumed)
+        assert set(resumed.alg.update()) == {"value", "surrogate", "entropy", "barlow", "barlow_on_diag",
+                                             "barlow_off_diag"}
+
+
+@pytest.mark.parametrize("algo, mode, message", [
+    ("barlow", "rolout", "must be one of ('trajectories', 'rollout', 'graph')"),
+    ("barlow", "graph", "'graph' needs one CUDA device, got cpu"),
+    ("slr", "rollout", "is for recurrent models"),
+])
+def test_update_mode_is_checked(algo, mode, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        make_runner(algo, num_envs=4, overrides={"algorithm.update_mode": mode})
