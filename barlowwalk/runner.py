@@ -64,6 +64,9 @@ class BarlowRunner(OnPolicyRunner):
 
         from barlowwalk.train_config import train_dict
 
+        if run.train.algorithm.get("update_mode") == "graph" and torch.device(device).type != "cuda":
+            raise ConfigError(f"'train.algorithm.update_mode' = 'graph' needs a CUDA device, got {device}: use"
+                              " 'rollout' (the same update, eager) or 'trajectories'.")
         env_cfg = dataclasses.replace(run.env, seed=distributed.rank_seed(run.env.seed))
         env = tron1_env.make(run.task, cfg=env_cfg, device=device)
         return cls(env, train_dict(run.train), None, device, run.to_dict())

@@ -2,6 +2,8 @@
 
 from barlow_synthetic_env import collect_rollout, make_runner, single_thread_torch  # noqa: F401
 
+import re
+
 import pytest
 import torch
 from rsl_rl.modules import RNN
@@ -95,5 +97,16 @@ def test_rollout_update_trains_on_from_a_checkpoint(tmp_path):
     ("slr", "rollout", "is for recurrent models"),
 ])
 def test_update_mode_is_checked(algo, mode, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         make_runner(algo, num_envs=4, overrides={"algorithm.update_mode": mode})
+
+
+def test_graph_mode_on_a_cpu_run_is_a_config_error():
+    from tron1_env.utils.config import ConfigError
+
+    from barlowwalk import run_config
+    from barlowwalk.runner import BarlowRunner
+
+    run = run_config.resolve(task="tron1_flat", sets=["train.algorithm.update_mode=graph"])
+    with pytest.raises(ConfigError, match="'train.algorithm.update_mode' = 'graph' needs a CUDA device, got cpu"):
+        BarlowRunner.build(run, "cpu")  # before any env is built

@@ -34,7 +34,7 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import unpad_trajectories
 
-from barlow_rsl.algorithms.rollout_update import UPDATE_MODES, RolloutUpdate
+from barlow_rsl.algorithms.rollout_update import UPDATE_MODES, RolloutUpdate, UpdateMode
 from barlow_rsl.storage import TrajectoryRolloutStorage
 
 SUPPORTED_RSL_RL_VERSION = "5.5.1"
@@ -93,7 +93,7 @@ class AuxLossPPO(PPO):
 
     aux_loss_name: str = "aux"
 
-    def __init__(self, *args, aux_loss_coef: float = 1.0, update_mode: str = "trajectories",
+    def __init__(self, *args, aux_loss_coef: float = 1.0, update_mode: UpdateMode = "trajectories",
                  symmetry_cfg: dict | None = None, **kwargs) -> None:
         if update_mode not in UPDATE_MODES:
             raise ValueError(f"algorithm.update_mode must be one of {UPDATE_MODES}, got {update_mode!r}.")

@@ -19,6 +19,7 @@ learning rate and losses after whole updates), and ``tests/test_barlow_cuda.py``
 from __future__ import annotations
 
 from contextlib import contextmanager
+from typing import Literal, get_args
 
 import torch
 from rsl_rl.modules import RNN
@@ -26,9 +27,10 @@ from tensordict import TensorDict
 
 from barlow_rsl.modules.rollout_rnn import RolloutHidden, RolloutRNN
 
-UPDATE_MODES = ("trajectories", "rollout", "graph")
+UpdateMode = Literal["trajectories", "rollout", "graph"]
 """``algorithm.update_mode``: rsl-rl's own update over padded trajectories, the rollout form here (eager), or the
 rollout form replayed from CUDA graphs."""
+UPDATE_MODES: tuple[str, ...] = get_args(UpdateMode)
 
 
 class RolloutUpdate:
