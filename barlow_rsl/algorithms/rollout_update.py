@@ -142,8 +142,12 @@ class RolloutUpdate:
         for i in range(self.alg.num_mini_batches):
             graph = torch.cuda.CUDAGraph()
             self.alg.optimizer.zero_grad(set_to_none=True)
-            with torch.cuda.graph(graph, pool=pool):
-                self._step(i)
+            try:
+                with torch.cuda.graph(graph, pool=pool):
+                    self._step(i)
+            except RuntimeError as err:
+                raise RuntimeError(f"Capturing the update of mini-batch {i} in a CUDA graph failed ({err}); "
+                                   "train.algorithm.update_mode=rollout runs the same update eagerly.") from err
             pool = graph.pool()
             self.graphs.append(graph)
         self._captured_for = self._graph_inputs()
