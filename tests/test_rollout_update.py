@@ -40,8 +40,17 @@ def test_rnn_over_the_rollout_is_rsl_rls_rnn_over_padded_trajectories(rnn_type, 
     assert out.shape == (T, B, H)
 
 
+def short_episode_runner(algo: str, mode: str):
+    """A runner whose 18 envs (2 left over by the 4 chunks) end episodes of 11 steps at staggered times, so that
+    every rollout has trajectories starting inside it."""
+    runner = make_runner(algo, num_envs=18, overrides={"algorithm.update_mode": mode})
+    runner.env.max_episode_length = 11
+    runner.env.episode_length_buf = torch.arange(18) % 11
+    return runner
+
+
 def run_updates(algo: str, mode: str, updates: int = 2):
-    runner = make_runner(algo, num_envs=18, overrides={"algorithm.update_mode": mode})  # 18 envs: 2 left over
+    runner = short_episode_runner(algo, mode)
     losses = []
     for _ in range(updates):
         collect_rollout(runner)
@@ -51,13 +60,13 @@ def run_updates(algo: str, mode: str, updates: int = 2):
 
 @pytest.mark.parametrize("algo", ["ppo_no_barlow", "barlow"])
 def test_rollout_update_is_rsl_rls_update(algo):
-    """Two whole updates (5 epochs x 4 mini-batches, episode ends in both rollouts) from the same seed: the same
-    losses, learning rate, parameters and optimizer state. The projector of ``barlow`` is left out: the Barlow loss
+    """Two whole updates (5 epochs x 4 mini-batches, trajectories starting inside both rollouts) from the same seed:
+    the same losses, learning rate, parameters and optimizer state. The projector of ``barlow`` is left out: the Barlow loss
     standardises u over the batch, so the gradient of its last bias is rounding noise, which Adam (dividing by the
     root of the second moment) turns into steps of the learning rate in either direction."""
     reference, expected = run_updates(algo, "trajectories")
     runner, losses = run_updates(algo, "rollout")
-    assert reference.alg.storage.dones.sum() > 0
+    assert reference.alg.storage.dones[:-1].sum() > 10  # trajectories start inside the rollout
     for got, want in zip(losses, expected):
         assert got.keys() == want.keys()
         for key in want:
@@ -110,3 +119,41 @@ def test_graph_mode_on_a_cpu_run_is_a_config_error():
     run = run_config.resolve(task="tron1_flat", sets=["train.algorithm.update_mode=graph"])
     with pytest.raises(ConfigError, match="'train.algorithm.update_mode' = 'graph' needs a CUDA device, got cpu"):
         BarlowRunner.build(run, "cpu")  # before any env is built
+
+
+def test_a_rollout_step_never_reads_the_device():
+    """What a CUDA graph cannot hold: an op that copies a value to the host or whose output shape depends on
+    data (``item``, ``nonzero``, boolean-mask indexing). Recorded on every aten op of one mini-batch's forward,
+    losses, backward and gradient clipping (Adam is rsl-rl's optimizer, capturable on CUDA: not checked here)."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    host_reads = {"_local_scalar_dense", "nonzero", "is_nonzero", "masked_select", "equal", "unique", "allclose"}
+
+    class Recorder(TorchDispatchMode):
+        def __init__(self):
+            super().__init__()
+            self.ops = set()
+
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            self.ops.add(func.overloadpacket.__name__)
+            return func(*args, **(kwargs or {}))
+
+    runner = short_episode_runner("barlow", "rollout")
+    alg = runner.alg
+    collect_rollout(runner)
+    alg.update()  # buffers and statistics allocated, as before a capture
+    collect_rollout(runner)
+    update = alg.rollout_update
+    update.starts[1:] = alg.storage.dones[:-1].squeeze(-1).bool()
+    update.advantages.copy_(alg.storage.advantages)
+    assert update.starts[1:, : update.chunk].any()  # trajectories start inside the chunk
+    with Recorder() as recorder:
+        loss, _ = update._losses(0)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(alg.actor.parameters(), alg.max_grad_norm)
+    assert {"gru_cell", "where", "addmm"} <= recorder.ops or {"where", "addmm"} <= recorder.ops
+    assert not recorder.ops & host_reads, recorder.ops & host_reads
+
+    with Recorder() as reference:  # rsl-rl's update: the trajectories' masks are boolean indices
+        next(iter(alg.storage.recurrent_mini_batch_generator(4, 1)))
+    assert reference.ops & host_reads
