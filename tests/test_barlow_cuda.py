@@ -82,6 +82,8 @@ def test_graphed_update_is_the_eager_rollout_update():
     graphed = make_runner("barlow", num_envs=256, device="cuda", overrides={"algorithm.update_mode": "graph"})
     graphed.alg.actor.load_state_dict(eager.alg.actor.state_dict())
     graphed.alg.critic.load_state_dict(eager.alg.critic.state_dict())
+    eager.env.max_episode_length = 11  # trajectories start inside every rollout
+    eager.env.episode_length_buf = torch.arange(256, device="cuda") % 11
     for update in range(4):
         collect_rollout(eager)
         collect_rollout(graphed)
