@@ -235,8 +235,12 @@ class LeggedRobot(VecEnv):
             if weight != 0.0:
                 self.reward_scales[name] = weight * self.dt
                 self.reward_functions[name] = getattr(self, f"_reward_{name}")
-        self.episode_sums = {name: torch.zeros(self.num_envs, device=self.device) for name in self.reward_scales}
-        self.last_episode_sums = {name: torch.zeros_like(v) for name, v in self.episode_sums.items()}
+        # Per-term sums of the running and of the last finished episode, [N, K] in the order of reward_scales (one
+        # kernel per update for all terms), and a view [N] of each term by name.
+        self.episode_sum_table = torch.zeros(self.num_envs, len(self.reward_scales), device=self.device)
+        self.last_episode_sum_table = torch.zeros_like(self.episode_sum_table)
+        self.episode_sums = {name: self.episode_sum_table[:, k] for k, name in enumerate(self.reward_scales)}
+        self.last_episode_sums = {name: self.last_episode_sum_table[:, k] for k, name in enumerate(self.reward_scales)}
         # How each env's last finished episode ended (both false before its first end).
         self.last_episode_fell = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         self.last_episode_timed_out = torch.zeros_like(self.last_episode_fell)
@@ -377,12 +381,12 @@ class LeggedRobot(VecEnv):
     def _compute_rewards(self) -> torch.Tensor:
         """Sum of ``weight * dt * term`` [N]; blown-up envs get 0 (their state is meaningless), also in the
         episode sums, so that one NaN world cannot poison the logged means or the curricula that read them."""
-        total = torch.zeros(self.num_envs, device=self.device)
-        for name, function in self.reward_functions.items():
-            term = function() * self.reward_scales[name]
-            term = torch.where(self.blowup_buf | ~torch.isfinite(term), torch.zeros_like(term), term)
-            total += term
-            self.episode_sums[name] += term
+        if not self.reward_functions:
+            return torch.zeros(self.num_envs, device=self.device)
+        terms = torch.stack([f() * self.reward_scales[name] for name, f in self.reward_functions.items()], dim=1)
+        terms = torch.where(self.blowup_buf.unsqueeze(1) | ~torch.isfinite(terms), torch.zeros_like(terms), terms)
+        self.episode_sum_table += terms
+        total = terms.sum(dim=1)
         if self.cfg.rewards.only_positive_rewards:
             total.clamp_(min=0.0)
         return torch.where(self.blowup_buf | ~torch.isfinite(total), torch.zeros_like(total), total)
@@ -400,11 +404,10 @@ class LeggedRobot(VecEnv):
         """TensorBoard scalars. Per reward term: each env's last finished episode sum per second of episode
         (legged_gym's normalisation), so that averaging over envs needs no host-side masking; likewise the share of
         envs whose last episode ended in a fall or a time-out."""
-        log = {}
-        for name, episode_sum in self.episode_sums.items():
-            last = self.last_episode_sums[name]
-            last.copy_(torch.where(dones, episode_sum / self.cfg.episode_length_s, last))
-            log[f"Episode_Reward/{name}"] = last.clone()
+        last = self.last_episode_sum_table
+        last.copy_(torch.where(dones.unsqueeze(1), self.episode_sum_table / self.cfg.episode_length_s, last))
+        snapshot = last.clone()
+        log = {f"Episode_Reward/{name}": snapshot[:, k] for k, name in enumerate(self.reward_scales)}
         log["Metrics/lin_vel_error"] = self.lin_vel_error.clone()
         log["Metrics/ang_vel_error"] = self.ang_vel_error.clone()
         # Shares of envs whose last finished episode ended so (not of the envs ending at this step, which for
@@ -440,8 +443,7 @@ class LeggedRobot(VecEnv):
         self.action_history.masked_fill_(m.unsqueeze(2), 0.0)  # last_actions and last_last_actions
         self.last_contacts.masked_fill_(m, False)
         self.episode_length_buf.masked_fill_(mask, 0)
-        for episode_sum in self.episode_sums.values():
-            episode_sum.masked_fill_(mask, 0.0)
+        self.episode_sum_table.masked_fill_(m, 0.0)
         self._resample_commands(mask)
         self._after_reset(mask)
 
