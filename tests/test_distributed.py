@@ -54,13 +54,15 @@ def test_gradient_all_reduce_covers_every_optimized_parameter(algo, monkeypatch)
         assert aux and aux <= reduced_ids
 
 
-@pytest.fixture(scope="module")
-def torchrun(tmp_path_factory):
-    """``(log_root, the run directory, {rank: record}, completed process)`` of one 2-process run."""
+@pytest.fixture(scope="module", params=["trajectories", "rollout"])
+def torchrun(request, tmp_path_factory):
+    """``(log_root, the run directory, {rank: record}, completed process)`` of one 2-process run, with rsl-rl's
+    update and with the rollout form (whose KL-adapted learning rate each rank computes from the all-reduced KL)."""
     log_root, records = tmp_path_factory.mktemp("logs"), tmp_path_factory.mktemp("ranks")
     command = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", str(NPROC),
                str(REPO / "tests" / "distributed_train.py"), str(records),
-               *TRAIN_ARGS, "--log_root", str(log_root), "--run_name", "ddp"]
+               *TRAIN_ARGS, "--set", f"train.algorithm.update_mode={request.param}",
+               "--log_root", str(log_root), "--run_name", "ddp"]
     proc = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=900)
     if proc.returncode != 0:
         pytest.fail(f"torchrun failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
