@@ -89,7 +89,7 @@ class RolloutUpdate:
                 self._warm_up()
             else:
                 if self.use_graphs and (self.graphs is None or self._captured_for != self._graph_inputs()):
-                    self._capture()  # first replayed update, or the optimizer state was replaced (a load)
+                    self._capture()  # first replayed update, or a tensor the graphs read was replaced
                 for _ in range(alg.num_learning_epochs):
                     for i in range(alg.num_mini_batches):
                         if self.graphs:
@@ -153,8 +153,15 @@ class RolloutUpdate:
         self._captured_for = self._graph_inputs()
 
     def _graph_inputs(self) -> tuple[int, ...]:
-        """Identities of the tensors the graphs read that are not updated in place by their owners."""
-        return (id(self.alg.storage), *(id(t) for state in self.alg.optimizer.state.values() for t in state.values()))
+        """Identities of the tensors the graphs read whose owners may replace them instead of writing in place: the
+        optimizer state (``load_state_dict``), the models' buffers (rsl-rl's ``EmpiricalNormalization`` assigns a
+        new ``_std`` at every update, so with ``obs_normalization`` the steps are captured again every update) and
+        parameters, and the storage."""
+        alg = self.alg
+        models = (alg._raw_actor, alg._raw_critic)
+        tensors = [t for m in models for t in (*m.parameters(), *m.buffers())]
+        tensors += [t for state in alg.optimizer.state.values() for t in state.values()]
+        return (id(alg.storage), *(id(t) for t in tensors))
 
     def _step(self, i: int) -> None:
         """Forward, backward, gradient clipping and Adam on env chunk ``i``; the losses are added to :attr:`sums`."""
