@@ -39,7 +39,9 @@ class RolloutUpdate:
     Args:
         alg: The algorithm; its recurrent models' ``rnn`` modules take :class:`RolloutRNN` in place.
         use_graphs: Capture each mini-batch step in a CUDA graph (after one eager update, which initialises the
-            optimizer state). Needs a CUDA device, one process and uncompiled models.
+            optimizer state). Needs a CUDA device, one process and uncompiled models. The algorithm's Python numbers
+            (clip parameter, loss coefficients, desired KL, Adam's betas) are fixed at capture; the learning rate is
+            not (a device tensor).
     """
 
     def __init__(self, alg, use_graphs: bool) -> None:
