@@ -80,9 +80,12 @@ def test_graphed_update_is_the_eager_rollout_update(normalization):
     form on the same rollouts: the same losses, learning rate and parameters after each of four updates (the
     projector left out, see tests/test_rollout_update.py). With observation normalizers, whose std rsl-rl replaces
     by a new tensor at every update, the graphs are captured again."""
-    overrides = {"actor.obs_normalization": normalization, "critic.obs_normalization": normalization}
-    eager = make_runner("barlow", num_envs=256, device="cuda", overrides={**overrides, "algorithm.update_mode": "rollout"})
-    graphed = make_runner("barlow", num_envs=256, device="cuda", overrides={**overrides, "algorithm.update_mode": "graph"})
+    def runner(mode: str):
+        overrides = {"actor.obs_normalization": normalization, "critic.obs_normalization": normalization,
+                     "algorithm.update_mode": mode}
+        return make_runner("barlow", num_envs=256, device="cuda", overrides=overrides)
+
+    eager, graphed = runner("rollout"), runner("graph")
     graphed.alg.actor.load_state_dict(eager.alg.actor.state_dict())
     graphed.alg.critic.load_state_dict(eager.alg.critic.state_dict())
     eager.env.max_episode_length = 11  # trajectories start inside every rollout

@@ -61,9 +61,9 @@ def run_updates(algo: str, mode: str, updates: int = 2):
 @pytest.mark.parametrize("algo", ["ppo_no_barlow", "barlow"])
 def test_rollout_update_is_rsl_rls_update(algo):
     """Two whole updates (5 epochs x 4 mini-batches, trajectories starting inside both rollouts) from the same seed:
-    the same losses, learning rate, parameters and optimizer state. The projector of ``barlow`` is left out: the Barlow loss
-    standardises u over the batch, so the gradient of its last bias is rounding noise, which Adam (dividing by the
-    root of the second moment) turns into steps of the learning rate in either direction."""
+    the same losses, learning rate, parameters and optimizer state. The projector of ``barlow`` is left out: the
+    Barlow loss standardises u over the batch, so the gradient of its last bias is rounding noise, which Adam
+    (dividing by the root of the second moment) turns into steps of the learning rate in either direction."""
     reference, expected = run_updates(algo, "trajectories")
     runner, losses = run_updates(algo, "rollout")
     assert reference.alg.storage.dones[:-1].sum() > 10  # trajectories start inside the rollout

@@ -54,7 +54,10 @@ def run_with_resets(rnn: nn.GRU | nn.LSTM, x: torch.Tensor, hidden: RolloutHidde
                 state = [r[0] for r in recorded]
             else:
                 state = [torch.where(restart[t], r[t], s) for r, s in zip(recorded, state)]
-            state = list(cell(x[t], tuple(state), *weights, *biases)) if is_lstm else [cell(x[t], state[0], *weights, *biases)]
+            if is_lstm:
+                state = list(cell(x[t], tuple(state), *weights, *biases))
+            else:
+                state = [cell(x[t], state[0], *weights, *biases)]
             outputs.append(state[0])
         x = torch.stack(outputs)
     return x
