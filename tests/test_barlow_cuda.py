@@ -65,12 +65,13 @@ def test_export_from_cuda_actor(tmp_path, algo):
 def copy_rollout(source, target) -> None:
     """Put ``source``'s stored rollout into ``target``'s storage, in place (its graphs read those addresses)."""
     src, dst = source.alg.storage, target.alg.storage
-    dst.observations.copy_(src.observations)
-    for name in ("actions", "rewards", "dones", "values", "actions_log_prob", "returns"):
-        getattr(dst, name).copy_(getattr(src, name))
-    for mine, theirs in zip((*dst.distribution_params, *dst.saved_hidden_state_a, *dst.saved_hidden_state_c),
-                            (*src.distribution_params, *src.saved_hidden_state_a, *src.saved_hidden_state_c)):
-        mine.copy_(theirs)
+    with torch.inference_mode():  # the rollout allocated some of these in inference mode
+        dst.observations.copy_(src.observations)
+        for name in ("actions", "rewards", "dones", "values", "actions_log_prob", "returns"):
+            getattr(dst, name).copy_(getattr(src, name))
+        for mine, theirs in zip((*dst.distribution_params, *dst.saved_hidden_state_a, *dst.saved_hidden_state_c),
+                                (*src.distribution_params, *src.saved_hidden_state_a, *src.saved_hidden_state_c)):
+            mine.copy_(theirs)
     dst.advantages = src.advantages.clone()
 
 
