@@ -47,12 +47,10 @@ def run_with_resets(rnn: nn.GRU | nn.LSTM, x: torch.Tensor, hidden: RolloutHidde
         weights = [getattr(rnn, f"{name}_l{layer}") for name in ("weight_ih", "weight_hh")]
         biases = [getattr(rnn, f"{name}_l{layer}") for name in ("bias_ih", "bias_hh")] if rnn.bias else [None, None]
         recorded = [state[:, layer] for state in hidden.states]  # [T, B, H] each
-        state: list[torch.Tensor] = []
+        state = [r[0] for r in recorded]
         outputs = []
         for t in range(x.shape[0]):
-            if t == 0:
-                state = [r[0] for r in recorded]
-            else:
+            if t > 0:
                 state = [torch.where(restart[t], r[t], s) for r, s in zip(recorded, state)]
             if is_lstm:
                 state = list(cell(x[t], tuple(state), *weights, *biases))
