@@ -144,8 +144,7 @@ def test_a_rollout_step_never_reads_the_device():
     alg.update()  # buffers and statistics allocated, as before a capture
     collect_rollout(runner)
     update = alg.rollout_update
-    update.starts[1:] = alg.storage.dones[:-1].squeeze(-1).bool()
-    update.advantages.copy_(alg.storage.advantages)
+    update._load_rollout()  # as update() does before its steps
     assert update.starts[1:, : update.chunk].any()  # trajectories start inside the chunk
     with Recorder() as recorder:
         loss, _ = update._losses(0)

@@ -110,7 +110,6 @@ class AuxLossPPO(PPO):
             self.storage.__class__ = TrajectoryRolloutStorage  # the same batches, without per-trajectory copies
         self.aux_loss_coef = float(aux_loss_coef)
         self.symmetry = AuxLossSlot(self._batch_aux_loss, self.aux_loss_coef)  # type: ignore[assignment]
-        self.update_mode = update_mode
         self.rollout_update = None if update_mode == "trajectories" else RolloutUpdate(self, update_mode == "graph")
 
     def compute_aux_loss(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:

@@ -65,6 +65,7 @@ class RolloutUpdate:
         self.learning_rate = torch.tensor(float(alg.learning_rate), device=alg.device)
         self.graphs: list[torch.cuda.CUDAGraph] | None = None
         self._captured_for: tuple[int, ...] = ()
+        self.advantages: torch.Tensor | None = None  # buffers of _load_rollout
         self.sums: torch.Tensor | None = None  # the loss statistics of an update, summed over its mini-batches
         self.stat_names: list[str] = []
         self.updates = 0
@@ -76,14 +77,8 @@ class RolloutUpdate:
             raise ValueError("algorithm.update_mode 'rollout'/'graph' needs num_steps_per_env >= 2.")
         if self.use_graphs and alg.actor is not alg._raw_actor:
             raise ValueError("algorithm.update_mode 'graph' does not work with train.torch_compile_mode; unset one.")
-        if self.updates == 0:  # buffers at fixed addresses: the graphs replay against them
-            self.advantages = torch.zeros_like(storage.advantages)
-            self.starts = torch.zeros(storage.dones.shape[:2], dtype=torch.bool, device=storage.dones.device)
-            self.chunk = storage.num_envs // alg.num_mini_batches
+        self._load_rollout()
         self.learning_rate.fill_(alg.learning_rate)
-        self.advantages.copy_(storage.advantages)  # compute_returns assigns a new tensor every iteration
-        self.starts[0] = True
-        self.starts[1:] = storage.dones[:-1].squeeze(-1).bool()
         if self.sums is not None:
             self.sums.zero_()
         with self._device_learning_rate():
@@ -106,6 +101,25 @@ class RolloutUpdate:
         alg.critic.update_normalization(obs)
         storage.clear()
         return dict(zip(self.stat_names, means))
+
+    def _load_rollout(self) -> None:
+        """Copy into this object's buffers, at fixed addresses (the graphs replay against them), what the steps
+        read from the storage and the storage does not keep in place as plain tensors: the advantages
+        (``compute_returns`` assigns a new tensor every iteration), the trajectory starts (from the dones) and the
+        recorded hidden states (allocated in the rollout's inference mode, whose views autograd refuses to save)."""
+        storage = self.alg.storage
+        saved = (storage.saved_hidden_state_a, storage.saved_hidden_state_c)
+        if self.advantages is None:
+            self.advantages = torch.zeros_like(storage.advantages)
+            self.starts = torch.zeros(storage.dones.shape[:2], dtype=torch.bool, device=storage.dones.device)
+            self.hidden_states = tuple(None if s is None else [torch.zeros_like(t) for t in s] for s in saved)
+        self.chunk = storage.num_envs // self.alg.num_mini_batches
+        self.advantages.copy_(storage.advantages)
+        self.starts[0] = True
+        self.starts[1:] = storage.dones[:-1].squeeze(-1).bool()
+        for buffers, recorded in zip(self.hidden_states, saved):
+            for buffer, state in zip(buffers or [], recorded or []):
+                buffer.copy_(state)
 
     @contextmanager
     def _device_learning_rate(self):
@@ -193,10 +207,9 @@ class RolloutUpdate:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
         with torch.autocast(torch.device(alg.device).type, torch.bfloat16, enabled=alg.use_mixed_precision,
                             cache_enabled=False):
-            alg.actor(obs, **self._recurrence(alg._raw_actor, storage.saved_hidden_state_a, envs),
-                      stochastic_output=True)
+            alg.actor(obs, **self._recurrence(alg._raw_actor, self.hidden_states[0], envs), stochastic_output=True)
             log_prob = alg.actor.get_output_log_prob(storage.actions[:, envs])
-            values = alg.critic(obs, **self._recurrence(alg._raw_critic, storage.saved_hidden_state_c, envs))
+            values = alg.critic(obs, **self._recurrence(alg._raw_critic, self.hidden_states[1], envs))
             entropy = alg.actor.output_entropy.mean()
             if alg.desired_kl is not None and alg.schedule == "adaptive":
                 with torch.no_grad():
@@ -214,24 +227,21 @@ class RolloutUpdate:
             value_loss = value_loss.mean()
             loss = surrogate + alg.value_loss_coef * value_loss - alg.entropy_coef * entropy
 
-            aux_groups = obs.select(*alg.aux_obs_groups()).flatten(0, 1)
-            with torch.set_grad_enabled(alg.aux_loss_coef != 0.0 and torch.is_grad_enabled()):
-                aux_loss, aux_stats = alg.compute_aux_loss(aux_groups)
-            if alg.aux_loss_coef != 0.0:
+            trains_aux = alg.aux_loss_coef != 0.0  # with 0, computed for the statistics only
+            with torch.set_grad_enabled(trains_aux and torch.is_grad_enabled()):
+                aux_loss, aux_stats = alg.compute_aux_loss(obs.select(*alg.aux_obs_groups()).flatten(0, 1))
+            if trains_aux:
                 loss = loss + alg.aux_loss_coef * aux_loss
         return loss, {"value": value_loss, "surrogate": surrogate, "entropy": entropy, "aux": aux_loss, **aux_stats}
 
-    def _recurrence(self, model, saved: list[torch.Tensor] | None, envs: slice) -> dict:
+    def _recurrence(self, model, recorded: list[torch.Tensor] | None, envs: slice) -> dict:
         """The keyword arguments that make a recurrent rsl-rl model run over the rollout (none for others)."""
         if not model.is_recurrent:
             return {}
-        if saved is None:
+        if recorded is None:
             raise RuntimeError("The storage holds no hidden states: collect a rollout before updating.")
         starts = self.starts[:, envs]
-        # Copies: the storage allocated its hidden states in the rollout's inference mode, and autograd refuses
-        # to save views of inference tensors.
-        states = tuple(state[:, :, envs].clone() for state in saved)
-        return {"masks": starts, "hidden_state": RolloutHidden(starts, states)}
+        return {"masks": starts, "hidden_state": RolloutHidden(starts, tuple(s[:, :, envs] for s in recorded))}
 
     def _adapt_learning_rate(self, kl: torch.Tensor) -> None:
         """rsl-rl's rule (÷1.5 above twice the desired KL, ×1.5 below half of it, within [1e-5, 1e-2]) on the
