@@ -16,11 +16,16 @@ date -u +%FT%TZ | tee -a "$OUT/gpu.txt"
 git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
 # Compile the kernels of both tasks first (64 envs, a few steps), each with its own limit, and keep Warp's cache in
 # $OUT to stage on the next machine (../shared/device/README.md): on a cold cache the compile takes minutes, most of
-# it the heightfield collision of tron1_rough, and the tests below would spend their limits on it.
-timeout 60 python benchmarks/env_throughput.py --task tron1_flat --num_envs 64 --steps 5 --warmup 5 2>&1 \
-  | tail -1 | tee "$OUT/warmup.log"
-timeout 90 python benchmarks/env_throughput.py --task tron1_rough --num_envs 64 --steps 5 --warmup 5 2>&1 \
-  | tail -1 | tee -a "$OUT/warmup.log"
+# it the heightfield collision of tron1_rough, and the tests below would spend their limits on it. The staged cache
+# (scripts/cuda_kernel_cache.py) should leave nothing to compile: the count of new binaries says whether it did.
+cubins() { find "${WARP_CACHE_PATH:-$HOME/.cache/warp}" -name '*.cubin' 2>/dev/null | wc -l; }
+for task_limit in tron1_flat:60 tron1_rough:90; do
+  task=${task_limit%:*} before=$(cubins)
+  timeout "${task_limit#*:}" python benchmarks/env_throughput.py --task "$task" --num_envs 64 --steps 5 --warmup 5 \
+    > "$OUT/warmup_$task.log" 2>&1
+  echo "$task: $(( $(cubins) - before )) CUDA modules compiled ($before staged); $(tail -1 "$OUT/warmup_$task.log")" \
+    | tee -a "$OUT/warmup.log"
+done
 [[ -n "${WARP_CACHE_PATH:-}" ]] && tar czf "$OUT/warpcache.tgz" -C "$(dirname "$WARP_CACHE_PATH")" \
   "$(basename "$WARP_CACHE_PATH")"
 # The CUDA tests in four groups, the rough ones last, so that one slow test leaves the others' results (twice a
