@@ -1,13 +1,15 @@
 """Build Warp's CUDA kernel cache of the tasks on a machine without a GPU, to stage onto a GPU machine.
 
-    WARP_CACHE_PATH=/tmp/warpcache python scripts/cuda_kernel_cache.py [--tasks tron1_flat tron1_rough] [--arch 90]
-    tar czf warpcache.tgz -C /tmp warpcache
+    python scripts/cuda_kernel_cache.py --tar warpcache.tgz [--tasks tron1_flat tron1_rough] [--arch 90]
+
+and on the GPU machine:  tar xzf warpcache.tgz -C /tmp && export WARP_CACHE_PATH=/tmp/warpcache
 
 A GPU machine that finds a module's binary in ``WARP_CACHE_PATH`` loads it instead of compiling it: the first
 step of ``tron1_rough`` on a cold cache spends minutes of GPU time in NVRTC. Warp's wheel carries NVRTC, so the
 binaries can be built here. Each task runs a few CPU steps while every kernel launch is recorded with the block
 size a CUDA launch would use (a module's hash and binary depend on it; Warp forces it to 1 on the CPU); then each
-recorded (module, block size) is compiled for ``--arch`` (sm_90: H100 and H200). A binary is found on the GPU only
+recorded (module, block size) is compiled for ``--arch`` (sm_90: H100 and H200) into Warp's cache, and ``--tar``
+archives those binaries alone (not the CPU objects of the same cache: Warp builds them for this CPU). A binary is found on the GPU only
 if its module hashes alike there: same Warp, MuJoCo Warp and task config, and the same kernels launched. A kernel
 that the GPU takes and the CPU does not (a CUDA-only branch, a graph-conditional solver) still compiles there.
 """
@@ -15,7 +17,9 @@ that the GPU takes and the CPU does not (a CUDA-only branch, a graph-conditional
 from __future__ import annotations
 
 import argparse
+import tarfile
 import time
+from pathlib import Path
 
 import torch
 import warp as wp
@@ -84,11 +88,27 @@ def compile_for_cuda(launched: set[tuple[object, int]], arch: int) -> list[str]:
     return failed
 
 
+def archive(launched: set[tuple[object, int]], arch: int, path: str) -> int:
+    """Write the compiled binaries (and their metadata) of ``launched`` to the tarball ``path`` as
+    ``warpcache/<warp version>/<module>/...``; returns how many binaries."""
+    cache = Path(wp.config.kernel_cache_dir)
+    count = 0
+    with tarfile.open(path, "w:gz") as tar:
+        for module, block_dim in launched:
+            name = module.get_module_identifier(block_dim=block_dim)
+            for file in (f"{name}.sm{arch}.cubin", f"{name}.meta"):
+                if (cache / name / file).exists():
+                    tar.add(cache / name / file, arcname=f"warpcache/{cache.name}/{name}/{file}")
+                    count += file.endswith(".cubin")
+    return count
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tasks", nargs="+", default=["tron1_flat", "tron1_rough"])
     parser.add_argument("--arch", type=int, default=90, help="CUDA compute capability x 10 (90: H100, H200)")
     parser.add_argument("--steps", type=int, default=3)
+    parser.add_argument("--tar", metavar="FILE.tgz", help="also archive the binaries into this tarball")
     args = parser.parse_args(argv)
     wp.init()
     launched = record_launches()
@@ -100,6 +120,8 @@ def main(argv: list[str] | None = None) -> None:
           f"{wp.config.kernel_cache_dir} in {time.perf_counter() - start:.0f} s")
     for line in failed:
         print("  not compiled here:", line)
+    if args.tar:
+        print(f"archived {archive(launched, args.arch, args.tar)} binaries into {args.tar}")
 
 
 if __name__ == "__main__":

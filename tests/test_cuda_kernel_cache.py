@@ -7,6 +7,7 @@ name the GPU looks for. Warp's wheel carries NVRTC, so this runs without a GPU.
 """
 
 import importlib.util
+import tarfile
 from pathlib import Path
 
 import pytest
@@ -64,3 +65,7 @@ def test_compiles_the_binary_the_gpu_looks_for(tool, tmp_path, monkeypatch):
     cubin = tmp_path / name / f"{name}.sm90.cubin"
     assert cubin.stat().st_size > 0 and (tmp_path / name / f"{name}.meta").exists()
     assert cubin.read_bytes()[:4] == b"\x7fELF"
+    assert tool.archive({(scale.module, 64)}, 90, str(tmp_path / "cache.tgz")) == 1
+    with tarfile.open(tmp_path / "cache.tgz") as tar:  # unpacked into /tmp, it is WARP_CACHE_PATH=/tmp/warpcache
+        assert sorted(tar.getnames()) == [f"warpcache/{tmp_path.name}/{name}/{name}.meta",
+                                          f"warpcache/{tmp_path.name}/{name}/{name}.sm90.cubin"]
