@@ -9,9 +9,10 @@ step of ``tron1_rough`` on a cold cache spends minutes of GPU time in NVRTC. War
 binaries can be built here. Each task runs a few CPU steps while every kernel launch is recorded with the block
 size a CUDA launch would use (a module's hash and binary depend on it; Warp forces it to 1 on the CPU); then each
 recorded (module, block size) is compiled for ``--arch`` (sm_90: H100 and H200) into Warp's cache, and ``--tar``
-archives those binaries alone (not the CPU objects of the same cache: Warp builds them for this CPU). A binary is found on the GPU only
-if its module hashes alike there: same Warp, MuJoCo Warp and task config, and the same kernels launched. A kernel
-that the GPU takes and the CPU does not (a CUDA-only branch, a graph-conditional solver) still compiles there.
+archives those binaries alone (not the CPU objects of the same cache: Warp builds them for this CPU). A binary is
+found on the GPU only if its module hashes alike there: same Warp, MuJoCo Warp and task config, and the same
+kernels launched. A kernel that the GPU takes and the CPU does not (a CUDA-only branch, a graph-conditional
+solver) still compiles there.
 """
 
 from __future__ import annotations
