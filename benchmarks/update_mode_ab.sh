@@ -8,6 +8,8 @@ set -u
 OUT=${OUT:-/tmp/bench}
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
+cubins() { find "${WARP_CACHE_PATH:-$HOME/.cache/warp}" -name '*.cubin' 2>/dev/null | wc -l; }
+staged=$(cubins)
 timeout -s INT 150 python -m pytest -v --tb=short -p no:cacheprovider tests/test_barlow_cuda.py -k graphed 2>&1 \
   | tail -40 | tee "$OUT/update_mode_test.log"
 cd benchmarks
@@ -16,3 +18,5 @@ for mode in ${MODES:-trajectories graph rollout}; do
     --warmup 3 --env_steps 50 --device cuda:0 --set train.algorithm.update_mode=$mode 2>&1 | grep -E '^\{|Error' \
     | sed "s/^/$mode /" | tee -a "$OUT/update_mode_ab.log"
 done
+echo "Warp: $(( $(cubins) - staged )) CUDA modules compiled here, $staged staged (scripts/cuda_kernel_cache.py)" \
+  | tee -a "$OUT/update_mode_ab.log"
