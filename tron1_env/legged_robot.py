@@ -389,7 +389,8 @@ class LeggedRobot(VecEnv):
         total = terms.sum(dim=1)
         if self.cfg.rewards.only_positive_rewards:
             total.clamp_(min=0.0)
-        return torch.where(self.blowup_buf | ~torch.isfinite(total), torch.zeros_like(total), total)
+        # Blown-up envs already sum to 0; finite terms can still overflow to inf together.
+        return torch.where(torch.isfinite(total), total, torch.zeros_like(total))
 
     def _end_of_step_bookkeeping(self) -> None:
         self.feet_air_time *= ~(self.contacts | self.last_contacts)
