@@ -22,7 +22,7 @@ def changed(before: dict, module: torch.nn.Module, prefix: str) -> bool:
 
 
 def test_barlow_update_runs_recurrent_mini_batches_and_reports_stats():
-    runner = make_runner("barlow", num_envs=16)
+    runner = make_runner("barlow", num_envs=16, overrides={"algorithm.update_mode": "trajectories"})  # the slot
     assert isinstance(runner.alg, BarlowPPO) and runner.alg.actor.is_recurrent
     collect_rollout(runner)
     loss = runner.alg.update()

@@ -208,7 +208,7 @@ def test_bad_set_key_fails_naming_the_key_and_writes_nothing(tmp_path):
         ({"sets": ["train.algorithm.learnig_rate=1e-3"]}, "'train.algorithm.learnig_rate' for BarlowPPO"),
         ({"sets": ["train.actor.hiden_dims=[8]"]}, "Did you mean 'hidden_dims'"),
         ({"sets": ["train.algorithm.gamma=fast"]}, "'train.algorithm.gamma' must be a number"),
-        ({"sets": ["train.algorithm.update_mode=grap"]}, "Did you mean 'graph'? Valid choices: graph, rollout,"),
+        ({"sets": ["train.algorithm.update_mode=grap"]}, "Did you mean 'graph'? Valid choices: auto, graph, rollout,"),
         ({"sets": ["rewards.weights.torques=0"]}, "must start with 'env.' or 'train.'"),
     ],
 )

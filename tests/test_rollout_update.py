@@ -101,13 +101,26 @@ def test_rollout_update_trains_on_from_a_checkpoint(tmp_path):
 
 
 @pytest.mark.parametrize("algo, mode, message", [
-    ("barlow", "rolout", "must be one of ('trajectories', 'rollout', 'graph')"),
+    ("barlow", "rolout", "must be one of ('auto', 'trajectories', 'rollout', 'graph')"),
     ("barlow", "graph", "'graph' needs one CUDA device, got cpu"),
     ("slr", "rollout", "is for recurrent models"),
 ])
 def test_update_mode_is_checked(algo, mode, message):
     with pytest.raises(ValueError, match=re.escape(message)):
         make_runner(algo, num_envs=4, overrides={"algorithm.update_mode": mode})
+
+
+@pytest.mark.parametrize("algo, compile_mode, expected", [
+    ("barlow", None, "rollout"),  # the configs' default on the CPU
+    ("ppo_no_barlow", None, "rollout"),
+    ("barlow", "default", "trajectories"),
+    ("slr", None, "trajectories"),  # not recurrent
+])
+def test_auto_update_mode(algo, compile_mode, expected):
+    runner = make_runner(algo, num_envs=4, overrides={"algorithm.update_mode": "auto",
+                                                      "torch_compile_mode": compile_mode})
+    assert runner.alg.update_mode == expected
+    assert (runner.alg.rollout_update is None) == (expected == "trajectories")
 
 
 def test_graph_mode_on_a_cpu_run_is_a_config_error():

@@ -34,7 +34,7 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import unpad_trajectories
 
-from barlow_rsl.algorithms.rollout_update import UPDATE_MODES, RolloutUpdate, UpdateMode
+from barlow_rsl.algorithms.rollout_update import UPDATE_MODES, RolloutUpdate, UpdateMode, auto_update_mode
 from barlow_rsl.storage import TrajectoryRolloutStorage
 
 SUPPORTED_RSL_RL_VERSION = "5.5.1"
@@ -110,7 +110,18 @@ class AuxLossPPO(PPO):
             self.storage.__class__ = TrajectoryRolloutStorage  # the same batches, without per-trajectory copies
         self.aux_loss_coef = float(aux_loss_coef)
         self.symmetry = AuxLossSlot(self._batch_aux_loss, self.aux_loss_coef)  # type: ignore[assignment]
-        self.rollout_update = None if update_mode == "trajectories" else RolloutUpdate(self, update_mode == "graph")
+        self.update_mode_is_auto = update_mode == "auto"
+        self.update_mode = auto_update_mode(self) if self.update_mode_is_auto else update_mode
+        self.rollout_update = None
+        if self.update_mode != "trajectories":
+            self.rollout_update = RolloutUpdate(self, self.update_mode == "graph")
+
+    def compile(self, mode: str | None = None) -> None:
+        """PPO's; ``update_mode: auto`` with a compile mode falls back to rsl-rl's update (graphs cannot hold
+        compiled models, and the rollout form with them was never measured)."""
+        if mode and self.update_mode_is_auto and self.update_mode != "trajectories":
+            self.update_mode, self.rollout_update = "trajectories", None  # RolloutRNN is rsl-rl's RNN outside it
+        super().compile(mode)
 
     def compute_aux_loss(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """Auxiliary loss on the valid samples of a mini-batch.

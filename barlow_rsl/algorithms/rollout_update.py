@@ -27,10 +27,34 @@ from tensordict import TensorDict
 
 from barlow_rsl.modules.rollout_rnn import RolloutHidden, RolloutRNN
 
-UpdateMode = Literal["trajectories", "rollout", "graph"]
-"""``algorithm.update_mode``: rsl-rl's own update over padded trajectories, the rollout form here (eager), or the
-rollout form replayed from CUDA graphs."""
+UpdateMode = Literal["auto", "trajectories", "rollout", "graph"]
+"""``algorithm.update_mode``: the fastest that applies (:func:`auto_update_mode`), rsl-rl's own update over padded
+trajectories, the rollout form here (eager), or the rollout form replayed from CUDA graphs."""
 UPDATE_MODES: tuple[str, ...] = get_args(UpdateMode)
+
+
+def rollout_form_unsupported(alg) -> str | None:
+    """Why the rollout form cannot run ``alg``'s update (a sentence), or ``None`` where it can."""
+    if not (alg.actor.is_recurrent or alg.critic.is_recurrent):
+        return "algorithm.update_mode 'rollout'/'graph' is for recurrent models; use 'trajectories'."
+    if alg.rnd:
+        return "algorithm.update_mode 'rollout'/'graph' does not support RND; use 'trajectories'."
+    if not isinstance(alg.optimizer, torch.optim.Adam):
+        return ("algorithm.update_mode 'rollout'/'graph' needs optimizer 'adam' or 'adamw' (a learning rate on the"
+                f" device), got {type(alg.optimizer).__name__}.")
+    return None
+
+
+def auto_update_mode(alg) -> str:
+    """``update_mode: auto``: ``graph`` on one CUDA device, ``rollout`` on the CPU, ``trajectories`` on several GPUs
+    or where the rollout form does not apply. The fastest of the three where each was measured (docs/benchmarks.md:
+    learning 0.17 / 0.34 / 0.59 s per iteration graph / trajectories / rollout on an H200; 0.36 rollout against 0.47
+    trajectories on a 2-core CPU)."""
+    if rollout_form_unsupported(alg):
+        return "trajectories"
+    if torch.device(alg.device).type == "cuda":
+        return "trajectories" if alg.is_multi_gpu else "graph"
+    return "rollout"
 
 
 class RolloutUpdate:
@@ -45,13 +69,9 @@ class RolloutUpdate:
     """
 
     def __init__(self, alg, use_graphs: bool) -> None:
-        if not (alg.actor.is_recurrent or alg.critic.is_recurrent):
-            raise ValueError("algorithm.update_mode 'rollout'/'graph' is for recurrent models; use 'trajectories'.")
-        if alg.rnd:
-            raise ValueError("algorithm.update_mode 'rollout'/'graph' does not support RND; use 'trajectories'.")
-        if not isinstance(alg.optimizer, torch.optim.Adam):
-            raise ValueError("algorithm.update_mode 'rollout'/'graph' needs optimizer 'adam' or 'adamw' (a learning"
-                             f" rate on the device), got {type(alg.optimizer).__name__}.")
+        reason = rollout_form_unsupported(alg)
+        if reason:
+            raise ValueError(reason)
         if use_graphs and (torch.device(alg.device).type != "cuda" or alg.is_multi_gpu):
             raise ValueError(f"algorithm.update_mode 'graph' needs one CUDA device, got {alg.device}"
                              f"{' on several processes' if alg.is_multi_gpu else ''}; use 'rollout' there.")

@@ -49,8 +49,9 @@ algorithm:
   desired_kl: 0.01
   normalize_advantage_per_mini_batch: false
   use_mixed_precision: false
-  update_mode: trajectories  # trajectories (rsl-rl's update) | rollout (same update, static shapes, no host sync)
-                             # | graph (rollout, replayed from CUDA graphs: one GPU); docs/benchmarks.md
+  update_mode: auto  # auto: graph on one GPU, rollout on CPU, trajectories on several GPUs | trajectories (rsl-rl's
+                     # update) | rollout (same update, static shapes, no host sync) | graph (rollout, replayed from
+                     # CUDA graphs: one GPU); docs/benchmarks.md
   barlow_coef: 0.0           # ablation: no Barlow gradient (the loss and |C| are still logged, without gradient)
   barlow_lambda: 5.0e-3
   barlow_normalization: standard   # standard (Barlow Twins) | paper (BarlowWalk's formula, no centring)
