@@ -93,7 +93,7 @@ class AuxLossPPO(PPO):
 
     aux_loss_name: str = "aux"
 
-    def __init__(self, *args, aux_loss_coef: float = 1.0, update_mode: UpdateMode = "trajectories",
+    def __init__(self, *args, aux_loss_coef: float = 1.0, update_mode: UpdateMode = "auto",
                  symmetry_cfg: dict | None = None, **kwargs) -> None:
         if update_mode not in UPDATE_MODES:
             raise ValueError(f"algorithm.update_mode must be one of {UPDATE_MODES}, got {update_mode!r}.")
@@ -115,12 +115,14 @@ class AuxLossPPO(PPO):
         self.rollout_update = None
         if self.update_mode != "trajectories":
             self.rollout_update = RolloutUpdate(self, self.update_mode == "graph")
+        print(f"Update mode: {self.update_mode}{' (auto)' if self.update_mode_is_auto else ''}")
 
     def compile(self, mode: str | None = None) -> None:
         """PPO's; ``update_mode: auto`` with a compile mode falls back to rsl-rl's update (graphs cannot hold
         compiled models, and the rollout form with them was never measured)."""
         if mode and self.update_mode_is_auto and self.update_mode != "trajectories":
             self.update_mode, self.rollout_update = "trajectories", None  # RolloutRNN is rsl-rl's RNN outside it
+            print("Update mode: trajectories (auto, with torch_compile_mode)")
         super().compile(mode)
 
     def compute_aux_loss(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
