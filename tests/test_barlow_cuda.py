@@ -20,9 +20,10 @@ def test_algo_learns_on_cuda(algo, mixed_precision):
     overrides = {"algorithm.use_mixed_precision": mixed_precision}
     runner = make_runner(algo, num_envs=256, device="cuda", overrides=overrides)
     assert next(runner.alg.actor.parameters()).is_cuda
-    collect_rollout(runner)
-    loss = runner.alg.update()
-    assert all(math.isfinite(v) for v in loss.values()), loss
+    for _ in range(2):  # with update_mode auto (graph here) the second update is the first one replayed from graphs
+        collect_rollout(runner)
+        loss = runner.alg.update()
+        assert all(math.isfinite(v) for v in loss.values()), loss
 
 
 @pytest.mark.parametrize("algo", ALGOS)
