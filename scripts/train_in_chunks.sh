@@ -9,6 +9,8 @@
 # task yet (a fresh machine), the first chunk resumes that checkpoint, with the config it holds.
 # INIT_FROM=CHECKPOINT: there, the first chunk instead starts a new run from that checkpoint's weights (train.py
 # --init_from, e.g. the flat policy for tron1_rough); the later chunks resume it like any run.
+# COPY_TO=DIR (e.g. a GPU machine's $OUT): after the chunk, copy the newest run's latest model_<it>.pt, its
+# config.yaml and its TensorBoard events flat into DIR.
 set -euo pipefail
 if (( $# < 2 )); then
   echo "usage: $0 SECONDS LOG_ROOT [train.py options]" >&2
@@ -33,3 +35,10 @@ status=0
 timeout -s INT "$seconds" python train.py --log_root "$log_root" "${start[@]}" "$@" || status=$?
 # 124: the time limit ended the chunk (the last iteration was saved); 0: max_iterations reached.
 (( status == 0 || status == 124 )) || exit "$status"
+if [[ -n "${COPY_TO:-}" ]]; then
+  last=$(python -c "import sys; from barlowwalk.run_dir import find_checkpoint, find_run
+print(find_checkpoint(find_run(sys.argv[1], sys.argv[2])))" "$log_root" "$task")
+  mkdir -p "$COPY_TO"
+  cp "$last" "$(dirname "$last")"/config.yaml "$(dirname "$last")"/events.out.tfevents.* "$COPY_TO"/
+  echo "Copied $last, its config and events to $COPY_TO"
+fi

@@ -377,9 +377,14 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
 
     chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path), "--task", "tron1_flat",
              "--num_envs", "8", "--max_iterations", "1"]
-    outputs = [subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900) for _ in range(2)]
+    copies = tmp_path / "out"
+    outputs = [subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900,
+                              env={**os.environ, "COPY_TO": str(copies)}) for _ in range(2)]
     assert [p.returncode for p in outputs] == [0, 0], outputs[-1].stderr[-3000:]
     assert "Resuming" not in outputs[0].stdout and "at iteration 1," in outputs[1].stdout
     runs = sorted((tmp_path / "tron1_flat").iterdir())
     assert len(runs) == 2
+    copied = sorted(p.name for p in copies.iterdir())  # both chunks' files; the second run's checkpoint is newest
+    assert {"config.yaml", "model_0.pt", "model_1.pt"} <= set(copied) and any(n.startswith("events.") for n in copied)
+    assert torch.load(copies / "model_1.pt", weights_only=False)["iter"] == 1
     assert sorted(read_curves(runs)["collection_time"]) == [0, 1]  # one curve across the two runs
