@@ -384,7 +384,8 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
     assert "Resuming" not in outputs[0].stdout and "at iteration 1," in outputs[1].stdout
     runs = sorted((tmp_path / "tron1_flat").iterdir())
     assert len(runs) == 2
-    copied = sorted(p.name for p in copies.iterdir())  # both chunks' files; the second run's checkpoint is newest
-    assert {"config.yaml", "model_0.pt", "model_1.pt"} <= set(copied) and any(n.startswith("events.") for n in copied)
-    assert torch.load(copies / "model_1.pt", weights_only=False)["iter"] == 1
+    copied = sorted(p.name for p in copies.iterdir())  # each chunk's newest checkpoint: model_0, then model_1
+    assert {"config.yaml", "model_0.pt", "model_1.pt"} <= set(copied)
+    assert sum(n.startswith("events.") for n in copied) == 2
+    assert (copies / "model_1.pt").read_bytes() == (runs[1] / "model_1.pt").read_bytes()
     assert sorted(read_curves(runs)["collection_time"]) == [0, 1]  # one curve across the two runs
