@@ -1,6 +1,7 @@
 """Build Warp's CUDA kernel cache of the tasks on a machine without a GPU, to stage onto a GPU machine.
 
-    python scripts/cuda_kernel_cache.py --tar warpcache.tgz [--tasks tron1_flat tron1_rough] [--arch 90]
+    python scripts/cuda_kernel_cache.py --tar warpcache.tgz [--tasks tron1_flat tron1_rough] [--arch 90] \
+        [--set env.sim.njmax=128 ...]
 
 and on the GPU machine:  tar xzf warpcache.tgz -C /tmp && export WARP_CACHE_PATH=/tmp/warpcache
 
@@ -25,6 +26,8 @@ from pathlib import Path
 import torch
 import warp as wp
 from warp._src import context as warp_context
+
+from barlowwalk.run_config import parse_set
 
 CUDA_DEFAULT_BLOCK_DIM = 256  # what wp.launch uses on CUDA when no block_dim is passed
 
@@ -66,11 +69,12 @@ def record_launches() -> set[tuple[object, int]]:
     return launched
 
 
-def run_task(task: str, steps: int) -> None:
-    """A few CPU steps of ``task`` with its own config (resets included), so that every kernel of a step launches."""
+def run_task(task: str, steps: int, **overrides) -> None:
+    """A few CPU steps of ``task`` with its own config and ``overrides`` (resets included), so that every kernel of
+    a step launches."""
     import tron1_env
 
-    env = tron1_env.make(task, num_envs=4, device="cpu")
+    env = tron1_env.make(task, num_envs=4, device="cpu", **overrides)
     env.reset()
     for _ in range(steps):
         env.step(torch.zeros(env.num_envs, env.num_actions))
@@ -110,11 +114,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--arch", type=int, default=90, help="CUDA compute capability x 10 (90: H100, H200)")
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--tar", metavar="FILE.tgz", help="also archive the binaries into this tarball")
+    parser.add_argument("--set", action="append", default=[], metavar="env.KEY=VALUE",
+                        help="a task config value whose kernels differ (e.g. env.sim.njmax=128: some MuJoCo Warp "
+                             "kernels are built for the buffer sizes); repeatable, applied to every task")
     args = parser.parse_args(argv)
+    overrides = parse_set(args.set)["env"]
     wp.init()
     launched = record_launches()
     for task in args.tasks:
-        run_task(task, args.steps)
+        run_task(task, args.steps, **overrides)
     start = time.perf_counter()
     failed = compile_for_cuda(launched, args.arch)
     print(f"compiled {len(launched) - len(failed)} of {len(launched)} modules for sm_{args.arch} into "
