@@ -276,11 +276,21 @@ def test_curricula_continue_from_a_checkpoint(env, tmp_path):
         assert set(terrain.levels[terrain.cols == col].tolist()) <= set(saved["levels"][saved["cols"] == col].tolist())
     with pytest.raises(ValueError, match="no env on column"):
         terrain.load_state_dict({"levels": torch.zeros(3, dtype=torch.long), "cols": torch.zeros(3, dtype=torch.long)})
-    # Levels saved on columns of other terrain types (another `proportions`) are refused, naming both grids.
+    # Levels saved on another grid of the same terrain types (other `proportions`, `num_cols`): each env takes a
+    # level saved on a column of its own column's type; a type the saved run had no column of is refused.
     assert before["terrain"]["column_types"] == terrain.column_types == list(env.terrain.tile_types)
-    other = dict(before["terrain"], column_types=terrain.column_types[::-1])
-    with pytest.raises(ValueError, match="--init_from"):
-        terrain.load_state_dict(other)
+    types = terrain.column_types
+    saved = {"levels": torch.tensor([0, 1, 0, 1, 0, 2, 2, 2]), "cols": torch.tensor([0, 1, 2, 3, 4, 5, 6, 6]),
+             "column_types": types[::-1] + [types[0]]}  # 7 columns; types[0] on columns 5 and 6, all at level 2
+    terrain.load_state_dict(saved)
+    for col, kind in enumerate(types):
+        saved_cols = [c for c, t in enumerate(saved["column_types"]) if t == kind]
+        expected = set(saved["levels"][torch.isin(saved["cols"], torch.tensor(saved_cols))].tolist())
+        assert set(terrain.levels[terrain.cols == col].tolist()) <= expected, kind
+    assert set(terrain.levels[terrain.cols == 0].tolist()) == {2}  # not column 0's saved level (0)
+    missing = dict(saved, column_types=types[1:] + types[1:3])  # every type but types[0]
+    with pytest.raises(ValueError, match=f"no env on a column of type '{types[0]}'.*--init_from"):
+        terrain.load_state_dict(missing)
     env.load_curriculum_state(before)
     env.reset()
 

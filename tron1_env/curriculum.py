@@ -209,24 +209,33 @@ class TerrainCurriculum:
     def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
         """Continue the curriculum of :meth:`state_dict`: each env takes the level of the saved env with its index
         when the saved run had the same envs on the same columns, else that of a random saved env of its column
-        (another ``num_envs``: the levels per terrain column keep their distribution). The envs move at their next
-        reset. A state saved on columns of other terrain types (``terrain.types``, ``proportions``, ``num_cols``) is
-        refused: its levels belong to other terrains (start such a run with ``--init_from`` instead)."""
+        (another ``num_envs``: the levels per terrain column keep their distribution). A state saved on columns of
+        other terrain types (another ``terrain.types``, ``proportions`` or ``num_cols``) gives each env the level of a
+        random saved env on a column of its own column's type (the levels per terrain type keep their distribution);
+        a type that the saved run had no column of is refused (start such a run with ``--init_from`` instead). The
+        envs move at their next reset."""
         saved_types = state.get("column_types")  # older checkpoints lack it
-        if saved_types is not None and list(saved_types) != self.column_types:
-            raise ConfigError(f"The saved terrain curriculum is from columns of the types {list(saved_types)}, this "
-                             f"terrain's columns are {self.column_types}: start the run with --init_from instead.")
         levels, cols = state["levels"].to(self.levels.device), state["cols"].to(self.cols.device)
-        if levels.shape == self.levels.shape and torch.equal(cols, self.cols):
+        same_grid = saved_types is None or list(saved_types) == self.column_types
+        if same_grid and levels.shape == self.levels.shape and torch.equal(cols, self.cols):
             self.levels.copy_(levels.clamp(0, self.num_levels - 1))
             return
+        if same_grid:  # levels by column
+            saved_group, my_group = cols, self.cols
+            labels = [f"column {col}" for col in range(len(self.column_types))]
+        else:  # levels by terrain type
+            names = sorted(set(saved_types) | set(self.column_types))
+            saved_group = torch.tensor([names.index(t) for t in saved_types], device=cols.device)[cols]
+            my_group = torch.tensor([names.index(t) for t in self.column_types], device=cols.device)[self.cols]
+            labels = [f"a column of type {name!r}" for name in names]
         new = torch.zeros_like(self.levels)
-        for col in self.cols.unique().tolist():
-            saved = levels[cols == col]
-            mine = self.cols == col
+        for group in my_group.unique().tolist():
+            saved = levels[saved_group == group]
+            mine = my_group == group
             if saved.numel() == 0:
-                raise ConfigError(f"The saved terrain curriculum has no env on column {col}: it is from another "
-                                 "terrain grid.")
+                raise ConfigError(f"The saved terrain curriculum has no env on {labels[group]} (saved columns: "
+                                  f"{list(saved_types) if saved_types is not None else 'not recorded'}): start the "
+                                  "run with --init_from instead.")
             pick = torch.randint(0, saved.numel(), (int(mine.sum()),), device=saved.device, generator=self.generator)
             new[mine] = saved[pick]
         self.levels.copy_(new.clamp(0, self.num_levels - 1))
