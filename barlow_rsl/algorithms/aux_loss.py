@@ -115,15 +115,15 @@ class AuxLossPPO(PPO):
         self.rollout_update = None
         if self.update_mode != "trajectories":
             self.rollout_update = RolloutUpdate(self, self.update_mode == "graph")
-        print(f"Update mode: {self.update_mode}{' (auto)' if self.update_mode_is_auto else ''}")
 
     def compile(self, mode: str | None = None) -> None:
-        """PPO's; ``update_mode: auto`` with a compile mode falls back to rsl-rl's update (graphs cannot hold
-        compiled models, and the rollout form with them was never measured)."""
+        """PPO's (``construct_algorithm`` calls it, also without a mode); ``update_mode: auto`` with a compile mode
+        falls back to rsl-rl's update (graphs cannot hold compiled models, and the rollout form with them was never
+        measured). Prints the update mode that the run uses."""
         if mode and self.update_mode_is_auto and self.update_mode != "trajectories":
             self.update_mode, self.rollout_update = "trajectories", None  # RolloutRNN is rsl-rl's RNN outside it
-            print("Update mode: trajectories (auto, with torch_compile_mode)")
         super().compile(mode)
+        print(f"Update mode: {self.update_mode}{' (auto)' if self.update_mode_is_auto else ''}")
 
     def compute_aux_loss(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """Auxiliary loss on the valid samples of a mini-batch.
