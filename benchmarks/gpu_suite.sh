@@ -19,8 +19,11 @@ git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
 # it the heightfield collision of tron1_rough, and the tests below would spend their limits on it. The staged cache
 # (scripts/cuda_kernel_cache.py) should leave nothing to compile: the count of new binaries says whether it did.
 cubins() { find "${WARP_CACHE_PATH:-$HOME/.cache/warp}" -name '*.cubin' 2>/dev/null | wc -l; }
+TASKS=${TASKS:-tron1_flat tron1_rough}
+has() { [[ " $TASKS " == *" $1 "* ]]; }
 for task_limit in tron1_flat:60 tron1_rough:90; do
   task=${task_limit%:*} before=$(cubins)
+  has "$task" || continue
   timeout "${task_limit#*:}" python benchmarks/env_throughput.py --task "$task" --num_envs 64 --steps 5 --warmup 5 \
     > "$OUT/warmup_$task.log" 2>&1
   echo "$task: $(( $(cubins) - before )) CUDA modules compiled ($before staged); $(tail -1 "$OUT/warmup_$task.log")" \
@@ -35,12 +38,16 @@ cuda_tests() {
   timeout -s INT "$1" python -m pytest -v --tb=short -p no:cacheprovider -o faulthandler_timeout=45 "${@:2}" 2>&1 \
     | tee -a "$OUT/cuda_tests.log"
 }
-cuda_tests 70 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
-cuda_tests 100 tests/test_env_cuda.py -k "not tron1_rough"  # with one torch.compile
-cuda_tests 60 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default
-cuda_tests 70 tests/test_env_cuda.py -k "tron1_rough and post_physics"
+if has tron1_flat; then
+  cuda_tests 70 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
+  cuda_tests 100 tests/test_env_cuda.py -k "not tron1_rough"  # with one torch.compile
+fi
+if has tron1_rough; then
+  cuda_tests 60 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default
+  cuda_tests 70 tests/test_env_cuda.py -k "tron1_rough and post_physics"
+fi
 cd benchmarks
-timeout 50 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
+has tron1_flat && timeout 50 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
   | tee "$OUT/step_flat.log"
-timeout 70 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
+has tron1_rough && timeout 70 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
   2>&1 | tee "$OUT/step_rough.log"
