@@ -73,6 +73,10 @@ class SimCfg:
     """Contacts allocated per world (one pool shared by all worlds)."""
     njmax: int = 64
     """Constraint rows per world (a strict cap: rows past it would be dropped, so overflow is reported)."""
+    drop_downward_hfield_contacts: bool = True
+    """Take heightfield contacts whose normal points down out of the solver (:mod:`tron1_env.hfield_contacts`):
+    MuJoCo Warp 4.0.0 makes them at the foot of stair risers, where they pull the feet into the ground. No effect
+    on a plane."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
     capture_torch: bool = True

@@ -1,0 +1,103 @@
+"""The heightfield contact filter (tron1_env/hfield_contacts.py): spheres resting against stair risers, MuJoCo Warp
+with and without the filter against MuJoCo C. Warp's CPU device, one world of 300 free spheres."""
+
+from __future__ import annotations
+
+import mujoco
+import mujoco_warp as mjw
+import numpy as np
+import pytest
+import torch
+import warp as wp
+
+from tron1_env.config import SimCfg
+from tron1_env.hfield_contacts import drop_downward_hfield_contacts
+from tron1_env.sim import Simulation
+from tron1_env.terrain import Terrain, TerrainCfg
+
+RADIUS, DEPTH, NUM = 0.01, 1e-3, 300  # the soles' radius; the deepest point of each sphere is DEPTH into the ground
+CONSTRAINT = 1  # mujoco_warp's ContactType.CONSTRAINT bit
+
+
+def stairs() -> Terrain:
+    """Two levels of stairs up on 4 m tiles: 0.05 and 0.14 m risers."""
+    return Terrain(TerrainCfg(type="heightfield", tile_size=4.0, num_levels=2, num_cols=1, border=1.0,
+                              types=["stairs_up"], proportions=[1.0], platform_size=1.0, seed=0))
+
+
+def spheres_at_risers(terrain: Terrain, rng: np.random.Generator) -> np.ndarray:
+    """[NUM, 3] centres of spheres within 3 cm of a riser of the level-1 tile, each touching the ground DEPTH deep at
+    its deepest point (the highest ground under the sphere, sampled on rings)."""
+    sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
+    angles = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    centres = []
+    while len(centres) < NUM:
+        xy = np.array([t + rng.uniform(0.3, t - 0.3), rng.uniform(0.3, t - 0.3)])
+        near = torch.as_tensor(xy + 0.03 * ring, dtype=torch.float64)
+        heights = sampler.sample(near).numpy()
+        if heights.max() - heights.min() < 0.05:  # not beside a riser
+            continue
+        top = -np.inf
+        for rho in np.linspace(0.0, RADIUS - DEPTH, 9):
+            ground = sampler.sample(torch.as_tensor(xy + rho * ring, dtype=torch.float64)).numpy()
+            top = max(top, (ground + np.sqrt((RADIUS - DEPTH) ** 2 - rho**2)).max())
+        centres.append([*xy, top])
+    return np.array(centres)
+
+
+@pytest.fixture(scope="module")
+def scene() -> mujoco.MjModel:
+    terrain = stairs()
+    spec = mujoco.MjSpec()
+    terrain.add_to_spec(spec)
+    for k, c in enumerate(spheres_at_risers(terrain, np.random.default_rng(0))):
+        body = spec.worldbody.add_body(name=f"s{k}", pos=c.tolist())
+        body.add_freejoint()
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0], contype=1, conaffinity=0)
+    return spec.compile()
+
+
+def warp_forward(mjm: mujoco.MjModel, contact_filter) -> dict[str, np.ndarray]:
+    with wp.ScopedDevice("cpu"):
+        m = mjw.put_model(mjm)
+        m.callback.contactfilter = contact_filter
+        d = mjw.make_data(mjm, nworld=1, nconmax=20 * NUM, njmax=100 * NUM)
+        mjw.forward(m, d)
+    n = int(d.nacon.numpy()[0])
+    geom = d.contact.geom.numpy()[:n]
+    up = d.contact.frame.numpy()[:n, 0, 2] * np.where(mjm.geom_type[geom[:, 0]] == mujoco.mjtGeom.mjGEOM_HFIELD, 1, -1)
+    sphere = mjm.geom_bodyid[geom.max(axis=1)] - 1
+    return {"up": up, "sphere": sphere, "in_solver": (d.contact.type.numpy()[:n] & CONSTRAINT) > 0,
+            "qacc_z": d.qacc.numpy()[0].reshape(NUM, 6)[:, 2]}
+
+
+def test_downward_heightfield_contacts_leave_the_solver(scene):
+    c = mujoco.MjData(scene)
+    mujoco.mj_forward(scene, c)
+    normals_up = np.array([con.frame[2] for con in c.contact[: c.ncon]])
+    assert (normals_up >= 0).all(), "MuJoCo C: no contact normal on a heightfield points down"
+    qacc_c = c.qacc.reshape(NUM, 6)[:, 2]
+
+    plain = warp_forward(scene, None)
+    downward = plain["up"] < 0
+    pulled = np.unique(plain["sphere"][downward])
+    # The scene shows what the filter is for (if a MuJoCo Warp upgrade fixes its collider, this fails: then the
+    # filter may no longer be needed; see docs/terrain.md).
+    assert len(pulled) >= 3, f"only {len(pulled)} spheres with a downward contact in plain MuJoCo Warp"
+    assert (plain["qacc_z"][pulled] < qacc_c[pulled] - 20.0).mean() > 0.5  # pulled into the ground
+
+    filtered = warp_forward(scene, drop_downward_hfield_contacts)
+    np.testing.assert_array_equal(filtered["in_solver"], filtered["up"] >= 0)  # only the downward ones are dropped
+    np.testing.assert_allclose(filtered["up"], plain["up"])  # the same contacts, the collider is untouched
+    # Without them the spheres accelerate like MuJoCo C's, which has no such contacts.
+    assert np.abs(filtered["qacc_z"][pulled] - qacc_c[pulled]).max() < 2.0
+    assert np.median(np.abs(filtered["qacc_z"] - qacc_c)) < 1.0
+
+
+def test_simulation_installs_the_filter_on_heightfields_only(scene):
+    assert Simulation(scene, 1, "cpu", SimCfg()).model.callback.contactfilter is drop_downward_hfield_contacts
+    off = SimCfg(drop_downward_hfield_contacts=False)
+    assert Simulation(scene, 1, "cpu", off).model.callback.contactfilter is None
+    plane = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")
+    assert Simulation(plane, 1, "cpu", SimCfg()).model.callback.contactfilter is None
