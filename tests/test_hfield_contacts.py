@@ -11,7 +11,7 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
-from tron1_env.hfield_contacts import drop_downward_hfield_contacts
+from tron1_env.hfield_contacts import hfield_contact_filter
 from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain, TerrainCfg
 
@@ -69,35 +69,45 @@ def warp_forward(mjm: mujoco.MjModel, contact_filter) -> dict[str, np.ndarray]:
     up = d.contact.frame.numpy()[:n, 0, 2] * np.where(mjm.geom_type[geom[:, 0]] == mujoco.mjtGeom.mjGEOM_HFIELD, 1, -1)
     sphere = mjm.geom_bodyid[geom.max(axis=1)] - 1
     return {"up": up, "sphere": sphere, "in_solver": (d.contact.type.numpy()[:n] & CONSTRAINT) > 0,
-            "qacc_z": d.qacc.numpy()[0].reshape(NUM, 6)[:, 2]}
+            "qacc": d.qacc.numpy()[0].reshape(NUM, 6)[:, :3]}
 
 
-def test_downward_heightfield_contacts_leave_the_solver(scene):
+def test_wrong_heightfield_contacts_leave_the_solver(scene):
     c = mujoco.MjData(scene)
     mujoco.mj_forward(scene, c)
     normals_up = np.array([con.frame[2] for con in c.contact[: c.ncon]])
     assert (normals_up >= 0).all(), "MuJoCo C: no contact normal on a heightfield points down"
-    qacc_c = c.qacc.reshape(NUM, 6)[:, 2]
+    qacc_c = c.qacc.reshape(NUM, 6)[:, :3]
+    off_c = lambda warp: np.linalg.norm(warp["qacc"] - qacc_c, axis=1)  # noqa: E731
 
+    # Plain MuJoCo Warp: some spheres are pulled into the ground (downward contacts), some thrown up (contacts
+    # deeper than the radius). If a MuJoCo Warp upgrade fixes its collider, this fails: then the filter may no longer
+    # be needed (docs/terrain.md).
     plain = warp_forward(scene, None)
-    downward = plain["up"] < 0
-    pulled = np.unique(plain["sphere"][downward])
-    # The scene shows what the filter is for (if a MuJoCo Warp upgrade fixes its collider, this fails: then the
-    # filter may no longer be needed; see docs/terrain.md).
+    pulled = np.unique(plain["sphere"][plain["up"] < 0])
     assert len(pulled) >= 3, f"only {len(pulled)} spheres with a downward contact in plain MuJoCo Warp"
-    assert (plain["qacc_z"][pulled] < qacc_c[pulled] - 20.0).mean() > 0.5  # pulled into the ground
+    assert (plain["qacc"][pulled, 2] < qacc_c[pulled, 2] - 20.0).mean() > 0.5
+    assert (off_c(plain) > 20.0).sum() > len(pulled)  # the too-deep ones besides
 
-    filtered = warp_forward(scene, drop_downward_hfield_contacts)
-    np.testing.assert_array_equal(filtered["in_solver"], filtered["up"] >= 0)  # only the downward ones are dropped
-    np.testing.assert_allclose(filtered["up"], plain["up"])  # the same contacts, the collider is untouched
-    # Without them the spheres accelerate like MuJoCo C's, which has no such contacts.
-    assert np.abs(filtered["qacc_z"][pulled] - qacc_c[pulled]).max() < 2.0
-    assert np.median(np.abs(filtered["qacc_z"] - qacc_c)) < 1.0
+    downward = warp_forward(scene, hfield_contact_filter(drop_too_deep=False))
+    np.testing.assert_array_equal(downward["in_solver"], downward["up"] >= 0)  # exactly the downward ones dropped
+    np.testing.assert_allclose(downward["up"], plain["up"])  # the same contacts: the collider is untouched
+    assert off_c(downward)[pulled].max() < 2.0
+
+    both = warp_forward(scene, hfield_contact_filter())
+    assert not both["in_solver"][both["up"] < 0].any()
+    # With both kinds gone, every sphere accelerates like MuJoCo C's.
+    assert off_c(both).max() < 5.0, np.sort(off_c(both))[-5:]
+    assert np.median(off_c(both)) < 1e-2
 
 
 def test_simulation_installs_the_filter_on_heightfields_only(scene):
-    assert Simulation(scene, 1, "cpu", SimCfg()).model.callback.contactfilter is drop_downward_hfield_contacts
-    off = SimCfg(drop_downward_hfield_contacts=False)
+    installed = Simulation(scene, 1, "cpu", SimCfg()).model.callback.contactfilter
+    assert (installed.drop_downward, installed.drop_too_deep) == (True, True)
+    one = SimCfg(drop_too_deep_hfield_contacts=False)
+    installed = Simulation(scene, 1, "cpu", one).model.callback.contactfilter
+    assert (installed.drop_downward, installed.drop_too_deep) == (True, False)
+    off = SimCfg(drop_downward_hfield_contacts=False, drop_too_deep_hfield_contacts=False)
     assert Simulation(scene, 1, "cpu", off).model.callback.contactfilter is None
     plane = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")
     assert Simulation(plane, 1, "cpu", SimCfg()).model.callback.contactfilter is None
