@@ -2,8 +2,8 @@
 ``SimCfg.drop_too_deep_hfield_contacts``).
 
 MuJoCo Warp 4.0.0's sphere-heightfield collider (``ccd_hfield_kernel``: GJK/EPA per heightfield prism) makes two
-kinds of contact at stair risers that MuJoCo C never makes on the same scenes (docs/terrain.md, "Downward contacts
-at the foot of a riser"):
+kinds of contact at stair risers that MuJoCo C never makes on the same scenes (docs/terrain.md, "Wrong contacts
+at stair risers"):
 
 - *downward*: in the inside corner at the foot of a riser, a contact whose normal points down, centimetres deep,
   which pulls the sphere into the ground. The surface of a heightfield is the graph of a function, so every true
