@@ -11,12 +11,11 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
-from tron1_env.hfield_contacts import hfield_contact_filter
+from tron1_env.hfield_contacts import CONSTRAINT_BIT, HfieldContactFilter
 from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain, TerrainCfg
 
 RADIUS, DEPTH, NUM = 0.01, 1e-3, 300  # the soles' radius; the deepest point of each sphere is DEPTH into the ground
-CONSTRAINT = 1  # mujoco_warp's ContactType.CONSTRAINT bit
 
 
 def stairs() -> Terrain:
@@ -68,7 +67,7 @@ def warp_forward(mjm: mujoco.MjModel, contact_filter) -> dict[str, np.ndarray]:
     geom = d.contact.geom.numpy()[:n]
     up = d.contact.frame.numpy()[:n, 0, 2] * np.where(mjm.geom_type[geom[:, 0]] == mujoco.mjtGeom.mjGEOM_HFIELD, 1, -1)
     sphere = mjm.geom_bodyid[geom.max(axis=1)] - 1
-    return {"up": up, "sphere": sphere, "in_solver": (d.contact.type.numpy()[:n] & CONSTRAINT) > 0,
+    return {"up": up, "sphere": sphere, "in_solver": (d.contact.type.numpy()[:n] & CONSTRAINT_BIT) > 0,
             "qacc": d.qacc.numpy()[0].reshape(NUM, 6)[:, :3]}
 
 
@@ -89,12 +88,12 @@ def test_wrong_heightfield_contacts_leave_the_solver(scene):
     assert (plain["qacc"][pulled, 2] < qacc_c[pulled, 2] - 20.0).mean() > 0.5
     assert (off_c(plain) > 20.0).sum() > len(pulled)  # the too-deep ones besides
 
-    downward = warp_forward(scene, hfield_contact_filter(drop_too_deep=False))
+    downward = warp_forward(scene, HfieldContactFilter(drop_too_deep=False))
     np.testing.assert_array_equal(downward["in_solver"], downward["up"] >= 0)  # exactly the downward ones dropped
     np.testing.assert_allclose(downward["up"], plain["up"])  # the same contacts: the collider is untouched
     assert off_c(downward)[pulled].max() < 2.0
 
-    both = warp_forward(scene, hfield_contact_filter())
+    both = warp_forward(scene, HfieldContactFilter())
     assert not both["in_solver"][both["up"] < 0].any()
     # With both kinds gone, every sphere accelerates like MuJoCo C's.
     assert off_c(both).max() < 5.0, np.sort(off_c(both))[-5:]
@@ -102,11 +101,9 @@ def test_wrong_heightfield_contacts_leave_the_solver(scene):
 
 
 def test_simulation_installs_the_filter_on_heightfields_only(scene):
-    installed = Simulation(scene, 1, "cpu", SimCfg()).model.callback.contactfilter
-    assert (installed.drop_downward, installed.drop_too_deep) == (True, True)
+    assert Simulation(scene, 1, "cpu", SimCfg()).model.callback.contactfilter == HfieldContactFilter(True, True)
     one = SimCfg(drop_too_deep_hfield_contacts=False)
-    installed = Simulation(scene, 1, "cpu", one).model.callback.contactfilter
-    assert (installed.drop_downward, installed.drop_too_deep) == (True, False)
+    assert Simulation(scene, 1, "cpu", one).model.callback.contactfilter == HfieldContactFilter(True, False)
     off = SimCfg(drop_downward_hfield_contacts=False, drop_too_deep_hfield_contacts=False)
     assert Simulation(scene, 1, "cpu", off).model.callback.contactfilter is None
     plane = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")

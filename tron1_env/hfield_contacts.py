@@ -19,7 +19,7 @@ through its constraint rows). It is one kernel launch per physics step, captured
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import mujoco_warp as mjw
@@ -27,7 +27,7 @@ import warp as wp
 
 _HFIELD = int(mujoco.mjtGeom.mjGEOM_HFIELD)
 _SPHERE = int(mujoco.mjtGeom.mjGEOM_SPHERE)
-_CONSTRAINT = 1  # mujoco_warp ContactType.CONSTRAINT (its Contact.type bit for "goes to the solver")
+CONSTRAINT_BIT = 1  # mujoco_warp's ContactType.CONSTRAINT (not exported): the Contact.type bit "goes to the solver"
 
 
 @wp.func
@@ -107,22 +107,23 @@ def _filter_hfield_contacts(
                                     hfield_size[dataid], centre[0], centre[1])
             drop = centre[2] > ground  # the centre is outside the solid
     if drop:
-        contact_type[cid] = contact_type[cid] & ~_CONSTRAINT
+        contact_type[cid] = contact_type[cid] & ~CONSTRAINT_BIT
 
 
-def hfield_contact_filter(drop_downward: bool = True, drop_too_deep: bool = True) -> Callable[[mjw.Model, mjw.Data], None]:
+@dataclass(frozen=True)
+class HfieldContactFilter:
     """A ``Model.callback.contactfilter`` that takes the chosen kinds of wrong heightfield contact out of the
     solver (see the module docstring)."""
 
-    def contact_filter(m: mjw.Model, d: mjw.Data) -> None:
+    drop_downward: bool = True
+    drop_too_deep: bool = True
+
+    def __call__(self, m: mjw.Model, d: mjw.Data) -> None:
         wp.launch(
             _filter_hfield_contacts,
             dim=d.naconmax,
-            inputs=[drop_downward, drop_too_deep, m.geom_type, m.geom_dataid, m.geom_size, m.hfield_size,
+            inputs=[self.drop_downward, self.drop_too_deep, m.geom_type, m.geom_dataid, m.geom_size, m.hfield_size,
                     m.hfield_nrow, m.hfield_ncol, m.hfield_adr, m.hfield_data, d.geom_xpos, d.geom_xmat, d.nacon,
                     d.contact.geom, d.contact.frame, d.contact.dist, d.contact.worldid],
             outputs=[d.contact.type],
         )
-
-    contact_filter.drop_downward, contact_filter.drop_too_deep = drop_downward, drop_too_deep
-    return contact_filter

@@ -23,7 +23,7 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
-from tron1_env.hfield_contacts import hfield_contact_filter
+from tron1_env.hfield_contacts import HfieldContactFilter
 from tron1_env.utils.device import resolve_device
 
 # Model fields MuJoCo Warp derives from masses, inertias and CoMs: per-world (batched) wherever body_mass,
@@ -82,9 +82,11 @@ class Simulation:
         with wp.ScopedDevice(self.wp_device):
             self.model = mjw.put_model(mjm, batch_sizes={name: num_envs for name in per_world_fields})
             self.model.opt.warn_overflow = PHYSICS_OVERFLOWS
-            drop = cfg.drop_downward_hfield_contacts, cfg.drop_too_deep_hfield_contacts
-            if any(drop) and (mjm.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD).any():
-                self.model.callback.contactfilter = hfield_contact_filter(*drop)
+            has_hfield = (mjm.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD).any()
+            if has_hfield and (cfg.drop_downward_hfield_contacts or cfg.drop_too_deep_hfield_contacts):
+                self.model.callback.contactfilter = HfieldContactFilter(
+                    cfg.drop_downward_hfield_contacts, cfg.drop_too_deep_hfield_contacts
+                )
             self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=cfg.nconmax, njmax=cfg.njmax)
         d = self.data
         self.qpos = wp.to_torch(d.qpos)  # [N, nq]
