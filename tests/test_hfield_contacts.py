@@ -11,7 +11,7 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
-from tron1_env.hfield_contacts import CONSTRAINT_BIT, HfieldContactFilter
+from tron1_env.hfield_contacts import CONSTRAINT_BIT, HfieldContactFilter, _hfield_height
 from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain, TerrainCfg
 
@@ -108,3 +108,61 @@ def test_simulation_installs_the_filter_on_heightfields_only(scene):
     assert Simulation(scene, 1, "cpu", off).model.callback.contactfilter is None
     plane = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")
     assert Simulation(plane, 1, "cpu", SimCfg()).model.callback.contactfilter is None
+
+
+_HFIELD_TYPE = int(mujoco.mjtGeom.mjGEOM_HFIELD)
+
+
+@wp.kernel
+def _ground_under(
+    geom_type: wp.array(dtype=int),
+    geom_dataid: wp.array2d(dtype=int),
+    geom_xpos: wp.array2d(dtype=wp.vec3),
+    hfield_size: wp.array(dtype=wp.vec4),
+    hfield_nrow: wp.array(dtype=int),
+    hfield_ncol: wp.array(dtype=int),
+    hfield_adr: wp.array(dtype=int),
+    hfield_data: wp.array(dtype=float),
+    points: wp.array(dtype=wp.vec2),
+    heights: wp.array(dtype=float),
+):
+    """The filter's ``_hfield_height`` at each point, in world coordinates: the highest heightfield geom under it."""
+    i = wp.tid()
+    best = float(-1.0e10)
+    for g in range(geom_type.shape[0]):
+        if geom_type[g] == _HFIELD_TYPE:
+            k = geom_dataid[0, g]
+            p = geom_xpos[0, g]
+            z = _hfield_height(hfield_data, hfield_adr[k], hfield_nrow[k], hfield_ncol[k], hfield_size[k],
+                               points[i][0] - p[0], points[i][1] - p[1])
+            if z > -1.0e9:
+                best = wp.max(best, z + p[2])
+    heights[i] = best
+
+
+def test_filter_ground_height_is_the_terrain_height():
+    """``_hfield_height`` (the filter's "is the centre above the ground") against ``Terrain.sampler`` on every
+    heightfield chunk of a map with all terrain types, at random points and at cell corners."""
+    terrain = Terrain(TerrainCfg(type="heightfield", tile_size=4.0, num_levels=3, num_cols=6, border=1.0, seed=0))
+    spec = mujoco.MjSpec()
+    terrain.add_to_spec(spec)
+    mjm = spec.compile()
+    assert (mjm.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD).sum() >= 2  # more than one chunk is exercised
+    x0, x1, y0, y1 = terrain.bounds
+    rng = np.random.default_rng(1)
+    random = rng.uniform([x0, y0], [x1, y1], size=(20000, 2))
+    corners = terrain.origin_xy + terrain.cell_size * rng.integers(0, terrain.heights.shape, size=(2000, 2))
+    points = np.concatenate([random, corners]).astype(np.float32)
+    with wp.ScopedDevice("cpu"):
+        m = mjw.put_model(mjm)
+        d = mjw.make_data(mjm)
+        mjw.kinematics(m, d)
+        out = wp.zeros(len(points), dtype=float)
+        wp.launch(_ground_under, dim=len(points), inputs=[m.geom_type, m.geom_dataid, d.geom_xpos, m.hfield_size,
+                  m.hfield_nrow, m.hfield_ncol, m.hfield_adr, m.hfield_data, wp.array(points, dtype=wp.vec2)],
+                  outputs=[out])
+    warp_heights = out.numpy()
+    expected = terrain.sampler("cpu").sample(torch.as_tensor(points, dtype=torch.float64)).numpy()
+    on_hfield = warp_heights > -1e9  # the rest lies on the flat chunks (boxes)
+    assert on_hfield.mean() > 0.5
+    np.testing.assert_allclose(warp_heights[on_hfield], expected[on_hfield], atol=2e-5)
