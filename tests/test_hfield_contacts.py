@@ -57,18 +57,18 @@ def scene() -> mujoco.MjModel:
     return spec.compile()
 
 
-def warp_forward(mjm: mujoco.MjModel, contact_filter) -> dict[str, np.ndarray]:
+def warp_forward(mjm: mujoco.MjModel, contact_filter, num: int = NUM) -> dict[str, np.ndarray]:
     with wp.ScopedDevice("cpu"):
         m = mjw.put_model(mjm)
         m.callback.contactfilter = contact_filter
-        d = mjw.make_data(mjm, nworld=1, nconmax=20 * NUM, njmax=100 * NUM)
+        d = mjw.make_data(mjm, nworld=1, nconmax=20 * num, njmax=100 * num)
         mjw.forward(m, d)
     n = int(d.nacon.numpy()[0])
     geom = d.contact.geom.numpy()[:n]
     up = d.contact.frame.numpy()[:n, 0, 2] * np.where(mjm.geom_type[geom[:, 0]] == mujoco.mjtGeom.mjGEOM_HFIELD, 1, -1)
     sphere = mjm.geom_bodyid[geom.max(axis=1)] - 1
     return {"up": up, "sphere": sphere, "in_solver": (d.contact.type.numpy()[:n] & CONSTRAINT_BIT) > 0,
-            "qacc": d.qacc.numpy()[0].reshape(NUM, 6)[:, :3]}
+            "depth": -d.contact.dist.numpy()[:n], "qacc": d.qacc.numpy()[0].reshape(num, 6)[:, :3]}
 
 
 def test_wrong_heightfield_contacts_leave_the_solver(scene):
@@ -166,3 +166,32 @@ def test_filter_ground_height_is_the_terrain_height():
     on_hfield = warp_heights > -1e9  # the rest lies on the flat chunks (boxes)
     assert on_hfield.mean() > 0.5
     np.testing.assert_allclose(warp_heights[on_hfield], expected[on_hfield], atol=2e-5)
+
+
+def test_sunk_spheres_keep_their_support_at_most_as_deep_as_possible():
+    """Spheres whose centre is 3 mm inside the solid near the risers (a sole pressed into a tread by a landing):
+    plain MuJoCo Warp makes some contacts far deeper than possible (the radius plus the centre's depth below the
+    surface straight above it); the filter keeps those contacts, clamped to that bound, so the sphere keeps its
+    support."""
+    terrain, rng = stairs(), np.random.default_rng(2)
+    sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
+    xy = np.stack([t + rng.uniform(0.3, t - 0.3, 4000), rng.uniform(0.3, t - 0.3, 4000)], axis=1)
+    ring = 0.03 * np.stack([np.cos(np.linspace(0, 2 * np.pi, 12)), np.sin(np.linspace(0, 2 * np.pi, 12))], axis=1)
+    near = sampler.sample(torch.as_tensor(xy[:, None] + ring, dtype=torch.float64)).numpy()
+    xy = xy[np.ptp(near, axis=1) > 0.05][:NUM]  # beside a riser
+    ground = sampler.sample(torch.as_tensor(xy, dtype=torch.float64)).numpy()
+    spec = mujoco.MjSpec()
+    terrain.add_to_spec(spec)
+    for k, (x, y, z) in enumerate(zip(xy[:, 0], xy[:, 1], ground - 0.003)):
+        body = spec.worldbody.add_body(name=f"s{k}", pos=[x, y, z])
+        body.add_freejoint()
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0], contype=1, conaffinity=0)
+    mjm = spec.compile()
+    bound = RADIUS + 0.003
+    plain = warp_forward(mjm, None, num=len(xy))
+    assert (plain["depth"] > bound + 0.01).sum() >= 3, "plain MuJoCo Warp no longer makes too-deep contacts here"
+    both = warp_forward(mjm, HfieldContactFilter(), num=len(xy))
+    kept = both["in_solver"] & (both["up"] > 0.5)
+    assert (both["depth"][both["in_solver"]] <= bound + 1e-5).all()
+    # Every sphere that plain MuJoCo Warp supported from below is still supported.
+    assert set(plain["sphere"][plain["up"] > 0.5]) <= set(both["sphere"][kept])

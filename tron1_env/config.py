@@ -78,8 +78,9 @@ class SimCfg:
     MuJoCo Warp 4.0.0 makes them at the foot of stair risers, where they pull the feet into the ground. No effect
     on a plane."""
     drop_too_deep_hfield_contacts: bool = True
-    """Likewise sphere-heightfield contacts deeper than the sphere's radius while its centre is above the ground:
-    MuJoCo Warp 4.0.0 makes them on riser ramps, where they throw the feet up."""
+    """Likewise sphere-heightfield contacts deeper than the sphere's radius while its centre is above the ground;
+    where the centre is below the surface, clamp a contact's depth to the radius plus that depth. MuJoCo Warp 4.0.0
+    makes such contacts on riser ramps and under soles pressed into a tread, where they throw the feet up."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
     capture_torch: bool = True

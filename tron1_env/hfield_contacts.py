@@ -8,13 +8,16 @@ at stair risers"):
 - *downward*: in the inside corner at the foot of a riser, a contact whose normal points down, centimetres deep,
   which pulls the sphere into the ground. The surface of a heightfield is the graph of a function, so every true
   contact normal on it points up (out of the solid): a normal pointing down is never right.
-- *too deep*: on a riser's ramp, a contact with an upward normal as deep as the riser is high, which throws the
-  sphere up. A sphere whose centre is above the ground (outside the solid) cannot be deeper in the solid than its
-  radius, so such a contact is never right either.
+- *too deep*: on a riser's ramp, or under a sole sphere pressed into a tread, a contact as deep as the riser is
+  high, which throws the sphere up. A sphere is never deeper in the solid (nor in any one prism of it) than its
+  radius plus the depth of its centre below the surface point straight above it, a point outside the solid: the
+  radius alone when its centre is above the ground.
 
-The filter runs in MuJoCo Warp between its narrowphase and the constraint assembly (``Model.callback.contactfilter``)
-and takes those contacts out of the constraint solver; contact sensors skip them too (they read a contact's force
-through its constraint rows). It is one kernel launch per physics step, captured in the step's CUDA graph.
+The filter runs in MuJoCo Warp between its narrowphase and the constraint assembly (``Model.callback.contactfilter``),
+one kernel launch per physics step, captured in the step's CUDA graph. It takes downward contacts and, for a sphere
+whose centre is above the ground, too-deep ones out of the constraint solver (contact sensors skip them too: they
+read a contact's force through its constraint rows). A too-deep contact of a sphere whose centre is inside the solid
+keeps its normal, with its depth clamped to the bound, so that the sunk sphere keeps its support.
 """
 
 from __future__ import annotations
@@ -73,8 +76,8 @@ def _filter_hfield_contacts(
     nacon: wp.array(dtype=int),
     contact_geom: wp.array(dtype=wp.vec2i),
     contact_frame: wp.array(dtype=wp.mat33),
-    contact_dist: wp.array(dtype=float),
     contact_worldid: wp.array(dtype=int),
+    contact_dist: wp.array(dtype=float),
     contact_type: wp.array(dtype=int),
 ):
     cid = wp.tid()
@@ -100,12 +103,17 @@ def _filter_hfield_contacts(
     drop = drop_downward and up < 0.0
     if drop_too_deep and not drop and geom_type[other] == _SPHERE:
         world = contact_worldid[cid]
-        if -contact_dist[cid] > geom_size[world % geom_size.shape[0], other][0]:  # deeper than the radius
+        radius = geom_size[world % geom_size.shape[0], other][0]
+        if -contact_dist[cid] > radius:
             dataid = geom_dataid[world % geom_dataid.shape[0], hfield]
             centre = wp.transpose(geom_xmat[world, hfield]) @ (geom_xpos[world, other] - geom_xpos[world, hfield])
             ground = _hfield_height(hfield_data, hfield_adr[dataid], hfield_nrow[dataid], hfield_ncol[dataid],
                                     hfield_size[dataid], centre[0], centre[1])
-            drop = centre[2] > ground  # the centre is outside the solid
+            sunk = ground - centre[2]  # ground is -1e10 off the heightfield
+            if sunk > 0.0:  # the centre is inside the solid: the contact keeps its normal, at most this deep
+                contact_dist[cid] = wp.max(contact_dist[cid], -(radius + sunk))
+            else:
+                drop = True
     if drop:
         contact_type[cid] = contact_type[cid] & ~CONSTRAINT_BIT
 
@@ -113,7 +121,7 @@ def _filter_hfield_contacts(
 @dataclass(frozen=True)
 class HfieldContactFilter:
     """A ``Model.callback.contactfilter`` that takes the chosen kinds of wrong heightfield contact out of the
-    solver (see the module docstring)."""
+    solver, or clamps a sunk sphere's too-deep contact (see the module docstring)."""
 
     drop_downward: bool = True
     drop_too_deep: bool = True
@@ -124,6 +132,6 @@ class HfieldContactFilter:
             dim=d.naconmax,
             inputs=[self.drop_downward, self.drop_too_deep, m.geom_type, m.geom_dataid, m.geom_size, m.hfield_size,
                     m.hfield_nrow, m.hfield_ncol, m.hfield_adr, m.hfield_data, d.geom_xpos, d.geom_xmat, d.nacon,
-                    d.contact.geom, d.contact.frame, d.contact.dist, d.contact.worldid],
-            outputs=[d.contact.type],
+                    d.contact.geom, d.contact.frame, d.contact.worldid],
+            outputs=[d.contact.dist, d.contact.type],
         )
