@@ -21,7 +21,8 @@ import pytest
 import torch
 import yaml
 
-REPO = Path(__file__).resolve().parents[1]
+from repo_scripts import REPO, load_script
+
 # 0.4 s episodes: the second episode of every env (the first, cut short at random, is not logged) ends in 2 iterations.
 TRAIN_ARGS = ["--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "2", "--set", "train.save_interval=1",
               "--set", "env.episode_length_s=0.4"]
@@ -318,16 +319,13 @@ def test_readme_quick_start_is_what_ci_runs():
 
 def test_play_policy_file_outside_a_run_directory(trained, tmp_path, capsys):
     """``play.py --policy FILE.pt`` (in process: play's main() itself), from a checkpoint copied out of its run."""
-    import importlib.util
     import shutil
 
     _, run_dir, _ = trained
     policy = tmp_path / "policies" / "walker.pt"
     policy.parent.mkdir()
     shutil.copy(run_dir / "model_1.pt", policy)
-    spec = importlib.util.spec_from_file_location("play_script", REPO / "play.py")
-    play = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(play)
+    play = load_script("play.py")
     play.main(["--policy", str(policy), "--num_envs", "2", "--num_steps", "5", "--command", "0.3", "0", "0"])
     out = capsys.readouterr().out
     assert "Evaluation: 2 envs x 5 steps" in out and "distance" in out

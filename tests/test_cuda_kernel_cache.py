@@ -6,22 +6,13 @@ use is recorded (a module's hash depends on it, and Warp forces it to 1 on the C
 name the GPU looks for. Warp's wheel carries NVRTC, so this runs without a GPU.
 """
 
-import importlib.util
 import tarfile
-from pathlib import Path
 
 import pytest
 import warp as wp
 from warp._src import context as warp_context
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "cuda_kernel_cache.py"
-
-
-def load_tool():
-    spec = importlib.util.spec_from_file_location("cuda_kernel_cache", SCRIPT)
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    return tool
+from repo_scripts import load_script
 
 
 @wp.kernel(module="unique")
@@ -44,7 +35,7 @@ def tool(monkeypatch):
     for name in ("launch", "launch_tiled", "get_suggested_block_size"):
         monkeypatch.setattr(warp_context, name, getattr(warp_context, name))
         monkeypatch.setattr(wp, name, getattr(wp, name))
-    return load_tool()
+    return load_script("scripts/cuda_kernel_cache.py")
 
 
 def test_records_the_block_size_of_a_cuda_launch(tool):

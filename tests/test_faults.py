@@ -8,7 +8,6 @@ file-size limit (a full disk) and a process killed while saving. One small env a
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import os
 import re
 import resource
@@ -18,7 +17,6 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 import torch
@@ -31,18 +29,15 @@ from barlowwalk.train_config import train_dict
 from barlowwalk.validate import check_writable_dir
 from tron1_env.utils.config import ConfigError, load_yaml, save_yaml
 from tron1_env.utils.files import remove_stale_temp_files
+from repo_scripts import REPO, load_script
 
-REPO = Path(__file__).resolve().parents[1]
 SMALL = ["--num_envs", "4", "--set", "train.num_steps_per_env=4"]
 NOBODY = 65534
 
 
 def script(name: str):
     """``train.py`` or ``play.py`` as a module, to call its ``main(argv)`` in process."""
-    spec = importlib.util.spec_from_file_location(f"{name}_script", REPO / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(f"{name}.py")
 
 
 def fails_with(main, argv: list[str], capsys) -> str:

@@ -45,16 +45,21 @@ def spheres_at_risers(terrain: Terrain, rng: np.random.Generator) -> np.ndarray:
     return np.array(centres)
 
 
-@pytest.fixture(scope="module")
-def scene() -> mujoco.MjModel:
-    terrain = stairs()
+def sphere_scene(terrain: Terrain, centres: np.ndarray) -> mujoco.MjModel:
+    """The terrain and one free sphere of the soles' radius at each of ``centres`` [K, 3] (bodies 1..K)."""
     spec = mujoco.MjSpec()
     terrain.add_to_spec(spec)
-    for k, c in enumerate(spheres_at_risers(terrain, np.random.default_rng(0))):
-        body = spec.worldbody.add_body(name=f"s{k}", pos=c.tolist())
+    for k, c in enumerate(centres):
+        body = spec.worldbody.add_body(name=f"s{k}", pos=[float(v) for v in c])
         body.add_freejoint()
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0], contype=1, conaffinity=0)
     return spec.compile()
+
+
+@pytest.fixture(scope="module")
+def scene() -> mujoco.MjModel:
+    terrain = stairs()
+    return sphere_scene(terrain, spheres_at_risers(terrain, np.random.default_rng(0)))
 
 
 def warp_forward(mjm: mujoco.MjModel, contact_filter, num: int = NUM) -> dict[str, np.ndarray]:
@@ -180,13 +185,7 @@ def test_sunk_spheres_keep_their_support_at_most_as_deep_as_possible():
     near = sampler.sample(torch.as_tensor(xy[:, None] + ring, dtype=torch.float64)).numpy()
     xy = xy[np.ptp(near, axis=1) > 0.05][:NUM]  # beside a riser
     ground = sampler.sample(torch.as_tensor(xy, dtype=torch.float64)).numpy()
-    spec = mujoco.MjSpec()
-    terrain.add_to_spec(spec)
-    for k, (x, y, z) in enumerate(zip(xy[:, 0], xy[:, 1], ground - 0.003)):
-        body = spec.worldbody.add_body(name=f"s{k}", pos=[x, y, z])
-        body.add_freejoint()
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0], contype=1, conaffinity=0)
-    mjm = spec.compile()
+    mjm = sphere_scene(terrain, np.column_stack([xy, ground - 0.003]))
     bound = RADIUS + 0.003
     plain = warp_forward(mjm, None, num=len(xy))
     assert (plain["depth"] > bound + 0.01).sum() >= 3, "plain MuJoCo Warp no longer makes too-deep contacts here"

@@ -3,25 +3,19 @@ the same state where the two simulators agree (a plane), and refuses what it can
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
 
 import tron1_env
+from repo_scripts import load_script
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "mujoco_c_terrain_eval.py"
 STATE = ("qpos", "qvel", "ctrl", "qacc_warmstart")
 
 
 @pytest.fixture(scope="module")
 def tool():
-    spec = importlib.util.spec_from_file_location("mujoco_c_terrain_eval", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("scripts/mujoco_c_terrain_eval.py")
 
 
 @pytest.fixture(scope="module")
