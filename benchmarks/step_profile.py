@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import time
 from collections import defaultdict
 
@@ -167,6 +168,13 @@ def solver_sweep(env, settings, reference=(50, 50), steps: int = 50) -> dict:
     return {"reference": list(reference), "settings": results}
 
 
+def file_tag(setting: str) -> str:
+    """The part of the output file's name for one ``--set``: ``env.sim.capture_resets=true`` -> ``capture_resets-true``,
+    ``env.robot.mjcf=/tmp/r2/tron1.xml`` -> ``mjcf-tron1-xml``."""
+    key, _, value = setting.partition("=")
+    return re.sub(r"[^\w-]+", "-", f"{key.rsplit('.', 1)[-1]}-{value.rsplit('/', 1)[-1]}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default="tron1_flat")
@@ -193,7 +201,8 @@ def main() -> None:
             result[name] = f"ERROR {type(error).__name__}: {error}"
         result[f"{name}_wall_s"] = round(time.time() - start, 1)
         print(json.dumps({name: result[name]}), flush=True)
-    tag = "".join(f"_{text.rsplit('.', 1)[-1].replace('=', '-')}" for text in args.set)  # _capture_resets-true
+    tag = "".join(f"_{file_tag(text)}" for text in args.set)
+    os.makedirs(OUT, exist_ok=True)
     with open(f"{OUT}/step_profile_{args.task}{tag}.json", "w") as f:
         json.dump(result, f, indent=1)
 

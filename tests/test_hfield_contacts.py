@@ -10,12 +10,14 @@ import pytest
 import torch
 import warp as wp
 
-from tron1_env.config import SimCfg
+from tron1_env.config import RobotCfg, SimCfg
 from tron1_env.hfield_contacts import CONSTRAINT_BIT, HfieldContactFilter, _hfield_height
+from tron1_env.legged_robot import REPO_ROOT
 from tron1_env.sim import Simulation
 from tron1_env.terrain import Terrain, TerrainCfg
 
-RADIUS, DEPTH, NUM = 0.01, 1e-3, 300  # the soles' radius; the deepest point of each sphere is DEPTH into the ground
+RADIUS = mujoco.MjModel.from_xml_path(str(REPO_ROOT / RobotCfg().mjcf)).geom("foot_L_0").size[0]  # the soles' radius
+DEPTH, NUM = 1e-3, 300  # the deepest point of each sphere is DEPTH into the ground
 
 
 def stairs() -> Terrain:
@@ -96,7 +98,7 @@ def test_wrong_heightfield_contacts_leave_the_solver(scene):
     downward = warp_forward(scene, HfieldContactFilter(drop_too_deep=False))
     np.testing.assert_array_equal(downward["in_solver"], downward["up"] >= 0)  # exactly the downward ones dropped
     np.testing.assert_allclose(downward["up"], plain["up"])  # the same contacts: the collider is untouched
-    assert off_c(downward)[pulled].max() < 2.0
+    assert off_c(downward)[pulled].max() < 3.0  # from more than 20 m/s^2
 
     both = warp_forward(scene, HfieldContactFilter())
     assert not both["in_solver"][both["up"] < 0].any()

@@ -235,7 +235,7 @@ def test_collision_filter(model):
         g = model.geom(name)
         if name in FEET:
             assert g.condim[0] == 3 and g.priority[0] == 1
-            assert g.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE and g.size[0] == pytest.approx(0.01)
+            assert g.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE and g.size[0] == pytest.approx(0.02)
             np.testing.assert_allclose(g.friction, [1.0, 0.005, 0.0001])
         else:
             assert g.condim[0] == 1

@@ -27,7 +27,7 @@
 
   Collisions (robot geoms: contype=1 conaffinity=0; the env's ground: contype=0 conaffinity=1):
     geom            shape    condim  why
-    foot_{L,R}      box      3       locomotion: the only geoms that carry friction
+    foot_{L,R}_0..3 sphere   3       locomotion: the only geoms that carry friction (four per sole)
     base            box      1       a fall: touching the ground terminates the episode
     thigh_{L,R}     capsule  1       a fall (termination)
     shank_{L,R}     capsule  1       a fall (termination)
@@ -38,8 +38,8 @@
   cheaper and smoother than cylinders against heightfields.
 
   Contact sensors (no second side, so they match contacts with whatever ground the env adds;
-  same output in MuJoCo 4.0 and MuJoCo Warp 4.0): found = number of matched contacts (a flat
-  foot box on a plane gives 4); force = net force in the world frame, as exerted BY the sensor's
+  same output in MuJoCo 4.0 and MuJoCo Warp 4.0): found = number of matched contacts (a sole
+  flat on a plane gives 4, one per sphere); force = net force in the world frame, as exerted BY the sensor's
   body ON the other side, so a standing foot reads Fz < 0 (about -102 N each).
 -->
 <mujoco model="tron1_sf">
@@ -72,7 +72,7 @@
       <!-- Feet: priority 1, so their condim and friction win over the ground's; the env
            randomizes friction. Gazebo tags in the URDF use mu 4.0, we keep a plain 1.0. -->
       <default class="foot">
-        <geom type="sphere" size="0.01" condim="3" priority="1" friction="1.0 0.005 0.0001" rgba="0.27 0.27 0.27 0.5"/>
+        <geom type="sphere" size="0.02" condim="3" priority="1" friction="1.0 0.005 0.0001" rgba="0.27 0.27 0.27 0.5"/>
       </default>
       <!-- Visual only: no contacts, no mass (the bodies' <inertial> is explicit anyway). URDF colours, from
            the materials: rgba 0.5 0.5 0.5 1 is MuJoCo's default, which lets a material's colour show. -->
@@ -147,16 +147,18 @@
               <joint name="ankle_L_Joint" class="ankle" axis="0 -1 0" range="-1.151917 1.570796"/>
               <inertial pos="10.74e-3 -0.61e-3 -33.14e-3" mass="0.62"
                         fullinertia="525.46e-6 1812.05e-6 1973.81e-6 -3.51e-6 -51.36e-6 6.54e-6"/>
-              <!-- Sole box fitted to LimX's foot mesh (ankle frame): bottom at z = -0.060, the
-                   mesh's flat contact patch (z -0.0599). x [-0.085, 0.105] covers the heel pad
-                   [-0.08,-0.035] and toe pad [0.03,0.095] and stays inside the mesh's bounding
-                   box [-0.090, 0.110]; y +-0.03 lies between the patch (+-0.016) and the
-                   mesh's width (+-0.041); 0.02 thick. -->
+              <!-- Sole: four 2 cm spheres inside the corners of a box fitted to LimX's foot mesh
+                   (ankle frame): bottom at z = -0.060, the mesh's flat contact patch (z -0.0599).
+                   x [-0.085, 0.105] covers the heel pad [-0.08,-0.035] and toe pad [0.03,0.095]
+                   and stays inside the mesh's bounding box [-0.090, 0.110]; y +-0.04 stays inside
+                   the mesh's width (+-0.041). 2 cm, not 1: a landing presses a 1 cm sphere into a
+                   heightfield deeper than its radius, where MuJoCo C and MuJoCo Warp give it very
+                   different contacts (docs/terrain.md, "MuJoCo C as the judge"). -->
               <geom name="ankle_L_vis" class="visual_dark" mesh="ankle_L"/>
-              <geom name="foot_L_0" class="foot" pos="0.095 0.02 -0.05"/>
-              <geom name="foot_L_1" class="foot" pos="0.095 -0.02 -0.05"/>
-              <geom name="foot_L_2" class="foot" pos="-0.075 0.02 -0.05"/>
-              <geom name="foot_L_3" class="foot" pos="-0.075 -0.02 -0.05"/>
+              <geom name="foot_L_0" class="foot" pos="0.085 0.02 -0.04"/>
+              <geom name="foot_L_1" class="foot" pos="0.085 -0.02 -0.04"/>
+              <geom name="foot_L_2" class="foot" pos="-0.065 0.02 -0.04"/>
+              <geom name="foot_L_3" class="foot" pos="-0.065 -0.02 -0.04"/>
             </body>
           </body>
         </body>
@@ -185,10 +187,10 @@
               <inertial pos="10.74e-3 0.61e-3 -33.14e-3" mass="0.62"
                         fullinertia="525.46e-6 1812.05e-6 1973.81e-6 3.51e-6 -51.36e-6 -6.54e-6"/>
               <geom name="ankle_R_vis" class="visual_dark" mesh="ankle_R"/>
-              <geom name="foot_R_0" class="foot" pos="0.095 0.02 -0.05"/>
-              <geom name="foot_R_1" class="foot" pos="0.095 -0.02 -0.05"/>
-              <geom name="foot_R_2" class="foot" pos="-0.075 0.02 -0.05"/>
-              <geom name="foot_R_3" class="foot" pos="-0.075 -0.02 -0.05"/>
+              <geom name="foot_R_0" class="foot" pos="0.085 0.02 -0.04"/>
+              <geom name="foot_R_1" class="foot" pos="0.085 -0.02 -0.04"/>
+              <geom name="foot_R_2" class="foot" pos="-0.065 0.02 -0.04"/>
+              <geom name="foot_R_3" class="foot" pos="-0.065 -0.02 -0.04"/>
             </body>
           </body>
         </body>
