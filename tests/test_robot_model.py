@@ -241,12 +241,26 @@ def test_collision_filter(model):
             assert g.condim[0] == 1
 
 
+def test_sole_spheres_fill_the_sole_box(model):
+    """Each sole's four spheres: their lowest points on the mesh's contact patch (z = -0.060 in the ankle frame), their
+    outer extent the fitted sole box (x [-0.085, 0.105], y +-0.04, inside the mesh's +-0.041), one per corner."""
+    for side in "LR":
+        geoms = [model.geom(f"foot_{side}_{k}") for k in range(4)]
+        pos = np.array([g.pos for g in geoms])
+        radius = np.array([g.size[0] for g in geoms])
+        assert {g.bodyid[0] for g in geoms} == {model.body(f"ankle_{side}_Link").id}
+        np.testing.assert_allclose(pos[:, 2] - radius, -0.060, atol=1e-9)
+        np.testing.assert_allclose([(pos[:, 0] - radius).min(), (pos[:, 0] + radius).max()], [-0.085, 0.105], atol=1e-9)
+        np.testing.assert_allclose([(pos[:, 1] - radius).min(), (pos[:, 1] + radius).max()], [-0.04, 0.04], atol=1e-9)
+        assert len({(np.sign(x), np.sign(y)) for x, y in pos[:, :2]}) == 4
+
+
 def test_stands_with_static_torque_offsets_and_foot_sensors():
     """On a floor, with ctrl = home + tau_static / kp, the robot stands for 2 s and the foot
     contact sensors (no second side) carry the weight. (The equilibrium is slowly unstable at
     ankle kp 45: it tips over after ~5 s.) The sensor force is the force the foot exerts on
     the ground, in the world frame: z is negative. `found` is the number of contacts (4 per
-    flat box)."""
+    flat sole, one per sphere)."""
     model = _with_floor()
     data = mujoco.MjData(model)
     key = model.key("home").id
