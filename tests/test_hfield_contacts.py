@@ -26,22 +26,32 @@ def stairs() -> Terrain:
                               types=["stairs_up"], proportions=[1.0], platform_size=1.0, seed=0))
 
 
+_ANGLES = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+RING = np.stack([np.cos(_ANGLES), np.sin(_ANGLES)], axis=1)  # [24, 2] unit circle
+
+
+def ground_at(sampler, xy: np.ndarray) -> np.ndarray:
+    """Terrain height at ``xy`` [..., 2]."""
+    return sampler.sample(torch.as_tensor(xy, dtype=torch.float64)).numpy()
+
+
+def beside_a_riser(sampler, xy: np.ndarray) -> np.ndarray:
+    """[...] whether the ground within 3 cm of each point ``xy`` [..., 2] spans at least 5 cm of height."""
+    return np.ptp(ground_at(sampler, xy[..., None, :] + 0.03 * RING), axis=-1) >= 0.05
+
+
 def spheres_at_risers(terrain: Terrain, rng: np.random.Generator) -> np.ndarray:
     """[NUM, 3] centres of spheres within 3 cm of a riser of the level-1 tile, each touching the ground DEPTH deep at
     its deepest point (the highest ground under the sphere, sampled on rings)."""
     sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
-    angles = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
-    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     centres = []
     while len(centres) < NUM:
         xy = np.array([t + rng.uniform(0.3, t - 0.3), rng.uniform(0.3, t - 0.3)])
-        near = torch.as_tensor(xy + 0.03 * ring, dtype=torch.float64)
-        heights = sampler.sample(near).numpy()
-        if heights.max() - heights.min() < 0.05:  # not beside a riser
+        if not beside_a_riser(sampler, xy):
             continue
         top = -np.inf
         for rho in np.linspace(0.0, RADIUS - DEPTH, 9):
-            ground = sampler.sample(torch.as_tensor(xy + rho * ring, dtype=torch.float64)).numpy()
+            ground = ground_at(sampler, xy + rho * RING)
             top = max(top, (ground + np.sqrt((RADIUS - DEPTH) ** 2 - rho**2)).max())
         centres.append([*xy, top])
     return np.array(centres)
@@ -169,7 +179,7 @@ def test_filter_ground_height_is_the_terrain_height():
                   m.hfield_nrow, m.hfield_ncol, m.hfield_adr, m.hfield_data, wp.array(points, dtype=wp.vec2)],
                   outputs=[out])
     warp_heights = out.numpy()
-    expected = terrain.sampler("cpu").sample(torch.as_tensor(points, dtype=torch.float64)).numpy()
+    expected = ground_at(terrain.sampler("cpu"), points)
     on_hfield = warp_heights > -1e9  # the rest lies on the flat chunks (boxes)
     assert on_hfield.mean() > 0.5
     np.testing.assert_allclose(warp_heights[on_hfield], expected[on_hfield], atol=2e-5)
@@ -183,10 +193,8 @@ def test_sunk_spheres_keep_their_support_at_most_as_deep_as_possible():
     terrain, rng = stairs(), np.random.default_rng(2)
     sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
     xy = np.stack([t + rng.uniform(0.3, t - 0.3, 4000), rng.uniform(0.3, t - 0.3, 4000)], axis=1)
-    ring = 0.03 * np.stack([np.cos(np.linspace(0, 2 * np.pi, 12)), np.sin(np.linspace(0, 2 * np.pi, 12))], axis=1)
-    near = sampler.sample(torch.as_tensor(xy[:, None] + ring, dtype=torch.float64)).numpy()
-    xy = xy[np.ptp(near, axis=1) > 0.05][:NUM]  # beside a riser
-    ground = sampler.sample(torch.as_tensor(xy, dtype=torch.float64)).numpy()
+    xy = xy[beside_a_riser(sampler, xy)][:NUM]
+    ground = ground_at(sampler, xy)
     mjm = sphere_scene(terrain, np.column_stack([xy, ground - 0.003]))
     bound = RADIUS + 0.003
     plain = warp_forward(mjm, None, num=len(xy))
