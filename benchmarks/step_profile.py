@@ -85,6 +85,32 @@ def split(env, steps: int) -> dict:
     return {"env_step_ms": step_ms, "physics_ms": physics_ms, "torch_side_ms": step_ms - physics_ms}
 
 
+def hfield_kernel_labels() -> dict[str, str]:
+    """Profiler-name prefix -> label of each heightfield collision kernel built so far, e.g. ``hfield-sphere``.
+
+    MuJoCo Warp launches one ``ccd_hfield_kernel`` per pair of geom types (sphere, capsule, box against the
+    heightfield), each its own kernel whose name differs only by a hash; the labels say which is which.
+    Read from MuJoCo Warp's kernel cache (a private dict: empty if a later version renames it).
+    """
+    from mujoco_warp._src import warp_util
+    from mujoco_warp._src.types import GeomType
+
+    labels = {}
+    for key, kernel in getattr(warp_util, "_KERNEL_CACHE", {}).items():
+        if key[-1] == "ccd_hfield_kernel_builder":
+            other = key[1] if key[0] == GeomType.HFIELD.value else key[0]
+            labels[kernel.get_mangled_name()] = f"hfield-{GeomType(other).name.lower()}"
+    return labels
+
+
+def labelled(name: str, labels: dict[str, str]) -> str:
+    """``name`` with a known kernel's label in front: ``[hfield-box] ccd_hfield_kernel_..._cuda_kernel_forward``."""
+    for prefix, label in labels.items():
+        if name.startswith(prefix):
+            return f"[{label}] {name}"
+    return name
+
+
 def kernel_profile(env, steps: int = 10, top: int = 25) -> dict:
     actions = torch.zeros(env.num_envs, env.num_actions, device=env.device)
     with torch.inference_mode():
@@ -97,11 +123,12 @@ def kernel_profile(env, steps: int = 10, top: int = 25) -> dict:
                 env.step(actions.uniform_(-1, 1))
             if env.device.type == "cuda":
                 torch.cuda.synchronize()
+    labels = hfield_kernel_labels()
     kernels: dict[str, list[float]] = defaultdict(lambda: [0, 0.0])
     cpu_ops: dict[str, list[float]] = defaultdict(lambda: [0, 0.0])
     for event in prof.events():
         if event.device_type == DeviceType.CUDA:
-            entry = kernels[event.name[:70]]
+            entry = kernels[labelled(event.name, labels)[:90]]
             entry[0] += 1
             entry[1] += event.device_time
         elif event.name.startswith("aten::"):
