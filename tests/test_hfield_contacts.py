@@ -14,7 +14,9 @@ from tron1_env.config import RobotCfg, SimCfg
 from tron1_env.hfield_contacts import CONSTRAINT_BIT, HfieldContactFilter, _hfield_height
 from tron1_env.legged_robot import REPO_ROOT
 from tron1_env.sim import Simulation
+from tron1_env.sphere_hfield import SphereHfieldCollider, route_sphere_hfield_pairs
 from tron1_env.terrain import Terrain, TerrainCfg
+from tron1_env.utils.config import ConfigError
 
 RADIUS = mujoco.MjModel.from_xml_path(str(REPO_ROOT / RobotCfg().mjcf)).geom("foot_L_0").size[0]  # the soles' radius
 DEPTH, NUM = 1e-3, 300  # the deepest point of each sphere is DEPTH into the ground
@@ -204,3 +206,91 @@ def test_sunk_spheres_keep_their_support_at_most_as_deep_as_possible():
     assert (both["depth"][both["in_solver"]] <= bound + 1e-5).all()
     # Every sphere that plain MuJoCo Warp supported from below is still supported.
     assert set(plain["sphere"][plain["up"] > 0.5]) <= set(both["sphere"][kept])
+
+
+# ---- the analytic sphere-heightfield collider (tron1_env/sphere_hfield.py) -----------------------------------------
+def analytic_forward(mjm: mujoco.MjModel, num: int = NUM) -> dict[str, np.ndarray]:
+    """``warp_forward`` with the analytic collider making the sphere-heightfield contacts (no filter)."""
+    sim = Simulation(mjm, 1, "cpu", SimCfg(sphere_hfield_collider="analytic", drop_downward_hfield_contacts=False,
+                                          drop_too_deep_hfield_contacts=False, nconmax=20 * num, njmax=100 * num))
+    with wp.ScopedDevice("cpu"):
+        mjw.forward(sim.model, sim.data)
+    d = sim.data
+    n = int(d.nacon.numpy()[0])
+    geom = d.contact.geom.numpy()[:n]
+    assert (mjm.geom_type[geom[:, 0]] == mujoco.mjtGeom.mjGEOM_HFIELD).all()  # (heightfield, sphere) pairs only
+    return {"up": d.contact.frame.numpy()[:n, 0, 2], "sphere": mjm.geom_bodyid[geom[:, 1]] - 1,
+            "depth": -d.contact.dist.numpy()[:n], "qacc": d.qacc.numpy()[0].reshape(num, 6)[:, :3]}
+
+
+def test_analytic_collider_matches_mujoco_c_at_risers(scene):
+    """Spheres touching the ground 1 mm deep beside stair risers: every sphere accelerates like MuJoCo C's, closer
+    than MuJoCo Warp's own collider with both filters (max 2.6 m/s^2 off), with no normal pointing down."""
+    c = mujoco.MjData(scene)
+    mujoco.mj_forward(scene, c)
+    analytic = analytic_forward(scene)
+    off = np.linalg.norm(analytic["qacc"] - c.qacc.reshape(NUM, 6)[:, :3], axis=1)
+    assert off.max() < 1.0, np.sort(off)[-5:]
+    assert np.median(off) < 1e-2
+    assert (analytic["up"] >= 0).all()
+    assert set(analytic["sphere"]) == set(range(NUM))  # every sphere touches
+    assert (analytic["depth"] < 3 * DEPTH).all()  # about as deep as placed (placed by sampled rings; up to 2.1 mm)
+
+
+def test_analytic_collider_holds_a_sunk_sphere_up():
+    """A sphere whose centre is 3 mm under the surface beside a riser (a sole pressed into a tread): it is pushed
+    out through the surface, up, never sideways by the walls between the heightfield's prisms (MuJoCo C's prism
+    contacts do that, and in training the feet then sank until the shanks touched the ground)."""
+    terrain, rng = stairs(), np.random.default_rng(2)
+    sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
+    xy = np.stack([t + rng.uniform(0.3, t - 0.3, 4000), rng.uniform(0.3, t - 0.3, 4000)], axis=1)
+    xy = xy[beside_a_riser(sampler, xy)][:NUM]
+    analytic = analytic_forward(sphere_scene(terrain, np.column_stack([xy, ground_at(sampler, xy) - 0.003])), len(xy))
+    assert (analytic["up"] >= 0).all()
+    assert len(np.unique(analytic["sphere"][analytic["up"] > 0.2])) == len(xy)  # up, or up a ~75-degree riser ramp
+    assert (analytic["depth"] <= RADIUS + 0.003 + 1e-4).all()
+    assert (analytic["qacc"][:, 2] > 0).all()  # pushed up, out of the ground
+
+
+def test_simulation_routes_only_the_sphere_heightfield_pairs(scene):
+    """With the analytic collider MuJoCo Warp's narrowphase no longer sees a sphere-heightfield pair, still sees every
+    other pair, and the host model (MuJoCo C's, the renderers') keeps its bits."""
+    spec = mujoco.MjSpec.from_string(mujoco.MjSpec().to_xml())
+    terrain = stairs()
+    terrain.add_to_spec(spec)
+    body = spec.worldbody.add_body(pos=[terrain.cfg.tile_size * 1.5, 1.0, 1.0])
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.02, 0.1, 0], contype=1, conaffinity=0)
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0], pos=[0, 0, -0.2], contype=1, conaffinity=0)
+    mjm = spec.compile()
+    contype, conaffinity = mjm.geom_contype.copy(), mjm.geom_conaffinity.copy()
+    sim = Simulation(mjm, 1, "cpu", SimCfg(sphere_hfield_collider="analytic"))
+    np.testing.assert_array_equal(sim.mjm.geom_contype, contype)
+    np.testing.assert_array_equal(sim.mjm.geom_conaffinity, conaffinity)
+    collider, contact_filter = sim.model.callback.contactfilter
+    assert isinstance(collider, SphereHfieldCollider) and contact_filter == HfieldContactFilter()
+    hfields = set(np.flatnonzero(mjm.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD))
+    capsule, sphere = mjm.ngeom - 2, mjm.ngeom - 1
+    assert set(collider.hfields.numpy()) == hfields and list(collider.spheres.numpy()) == [sphere]
+    pairs = {tuple(p) for p in sim.model.nxn_geom_pair_filtered.numpy()}
+    assert {(h, capsule) for h in hfields} <= pairs  # the capsule still meets every heightfield in MuJoCo Warp
+    boxes = set(np.flatnonzero(mjm.geom_type == mujoco.mjtGeom.mjGEOM_BOX))
+    assert boxes and {(b, sphere) for b in boxes} <= pairs  # and the sphere every flat chunk
+    assert not {(h, sphere) for h in hfields} & pairs
+
+    routed = scene.__copy__()
+    spheres, hfields = route_sphere_hfield_pairs(routed)
+    assert len(spheres) == NUM
+    with wp.ScopedDevice("cpu"):
+        m = mjw.put_model(routed)
+        d = mjw.make_data(routed, nworld=1, nconmax=20 * NUM, njmax=100 * NUM)
+        mjw.forward(m, d)
+    assert int(d.nacon.numpy()[0]) == 0  # MuJoCo Warp alone now makes none of the spheres' contacts
+
+
+def test_analytic_collider_refuses_spheres_wider_than_three_cells(scene):
+    wide = scene.__copy__()
+    sphere = int(np.flatnonzero(wide.geom_type == mujoco.mjtGeom.mjGEOM_SPHERE)[0])
+    wide.geom_size[sphere, 0] = 0.1  # 0.2 m across, the cells are 0.05 m
+    with pytest.raises(ConfigError, match=f"sphere geom {sphere} is 0.200 m wide"):
+        route_sphere_hfield_pairs(wide)

@@ -81,6 +81,10 @@ class SimCfg:
     """Likewise sphere-heightfield contacts deeper than the sphere's radius while its centre is above the ground;
     where the centre is below the surface, clamp a contact's depth to the radius plus that depth. MuJoCo Warp 4.0.0
     makes such contacts on riser ramps and under soles pressed into a tread, where they throw the feet up."""
+    sphere_hfield_collider: Literal["mujoco_warp", "analytic"] = "mujoco_warp"
+    """Who makes the sphere-heightfield contacts (the sole spheres' on every heightfield task): MuJoCo Warp's
+    GJK/EPA per prism, or the closed form of :mod:`tron1_env.sphere_hfield` (the same prisms, contact choice and
+    materials; exact where GJK/EPA errs at risers). No effect on a plane."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
     capture_torch: bool = True

@@ -14,6 +14,7 @@ Solver choices (``SimCfg`` defaults), for speed and stability at 200 Hz:
 from __future__ import annotations
 
 import contextlib
+import copy
 import gc
 import warnings
 
@@ -24,6 +25,7 @@ import warp as wp
 
 from tron1_env.config import SimCfg
 from tron1_env.hfield_contacts import HfieldContactFilter
+from tron1_env.sphere_hfield import SphereHfieldCollider, route_sphere_hfield_pairs
 from tron1_env.utils.device import resolve_device
 
 # Model fields MuJoCo Warp derives from masses, inertias and CoMs: per-world (batched) wherever body_mass,
@@ -46,6 +48,14 @@ def apply_sim_options(mjm: mujoco.MjModel, cfg: SimCfg) -> None:
     mjm.opt.solver = _SOLVERS[cfg.solver]
     mjm.opt.iterations = cfg.iterations
     mjm.opt.ls_iterations = cfg.ls_iterations
+
+
+class ContactCallbacks(list):
+    """Several ``Model.callback.contactfilter`` callables, run in order (the analytic collider, then the filter)."""
+
+    def __call__(self, m: mjw.Model, d: mjw.Data) -> None:
+        for callback in self:
+            callback(m, d)
 
 
 class Simulation:
@@ -79,14 +89,21 @@ class Simulation:
         self.wp_device = wp.device_from_torch(self.device)
         self.mjm = mjm
         apply_sim_options(mjm, cfg)
+        device_mjm, spheres, hfields = mjm, [], []
+        if cfg.sphere_hfield_collider == "analytic":
+            device_mjm = copy.deepcopy(mjm)  # the host model keeps its bits (MuJoCo C, renderers)
+            spheres, hfields = route_sphere_hfield_pairs(device_mjm)
         with wp.ScopedDevice(self.wp_device):
-            self.model = mjw.put_model(mjm, batch_sizes={name: num_envs for name in per_world_fields})
+            self.model = mjw.put_model(device_mjm, batch_sizes={name: num_envs for name in per_world_fields})
             self.model.opt.warn_overflow = PHYSICS_OVERFLOWS
+            callbacks = []
+            if spheres:
+                callbacks.append(SphereHfieldCollider(wp.array(spheres, dtype=int), wp.array(hfields, dtype=int)))
             has_hfield = (mjm.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD).any()
             if has_hfield and (cfg.drop_downward_hfield_contacts or cfg.drop_too_deep_hfield_contacts):
-                self.model.callback.contactfilter = HfieldContactFilter(
-                    cfg.drop_downward_hfield_contacts, cfg.drop_too_deep_hfield_contacts
-                )
+                callbacks.append(HfieldContactFilter(cfg.drop_downward_hfield_contacts, cfg.drop_too_deep_hfield_contacts))
+            if callbacks:
+                self.model.callback.contactfilter = callbacks[0] if len(callbacks) == 1 else ContactCallbacks(callbacks)
             self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=cfg.nconmax, njmax=cfg.njmax)
         d = self.data
         self.qpos = wp.to_torch(d.qpos)  # [N, nq]
