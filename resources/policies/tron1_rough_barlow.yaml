@@ -65,9 +65,13 @@ env:
     ls_iterations: 20
     nconmax: 48
     njmax: 192
+    drop_downward_hfield_contacts: true
+    drop_too_deep_hfield_contacts: true
+    sphere_hfield_collider: mujoco_warp
     graph_capture: true
     capture_torch: true
     capture_resets: true
+    compile_torch: false
   commands:
     resampling_time: 5.0
     lin_vel_x:
@@ -142,6 +146,7 @@ env:
     base_height_target: 0.75
     foot_clearance_target: 0.1
     swing_height_target: 0.1
+    foot_height_radius: 0.0
     max_contact_force: 300.0
     feet_air_time_target: 0.5
     base_acc_scale: 3.0
