@@ -83,8 +83,9 @@ class SimCfg:
     makes such contacts on riser ramps and under soles pressed into a tread, where they throw the feet up."""
     sphere_hfield_collider: Literal["mujoco_warp", "analytic"] = "mujoco_warp"
     """Who makes the sphere-heightfield contacts (the sole spheres' on every heightfield task): MuJoCo Warp's
-    GJK/EPA per prism, or the closed form of :mod:`tron1_env.sphere_hfield` (the same prisms, contact choice and
-    materials; exact where GJK/EPA errs at risers). No effect on a plane."""
+    GJK/EPA per prism, or the closed form of :mod:`tron1_env.sphere_hfield` per triangle of the surface (MuJoCo
+    Warp's contact choice and materials; closer to MuJoCo C at risers, and a sunk sphere is pushed up, not
+    sideways). Off by default until a GPU has timed and trained it (docs/benchmarks.md). No effect on a plane."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
     capture_torch: bool = True

@@ -1,13 +1,15 @@
-"""An exact sphere-heightfield collider for MuJoCo Warp (``SimCfg.sphere_hfield_collider = "analytic"``).
+"""A closed-form sphere-heightfield collider for MuJoCo Warp (``SimCfg.sphere_hfield_collider = "analytic"``).
 
 MuJoCo (C and Warp) collides a geom with a heightfield prism by prism: each cell's two triangles, extruded down to
 the heightfield's base, are convex solids, and every prism the geom touches gives a contact (MuJoCo Warp keeps up to
 four per pair: the deepest, then the ones spread furthest from it). MuJoCo Warp 4.0.0 finds each prism's contact by
 GJK/EPA (``ccd_hfield_kernel``), the rough step's largest GPU cost (docs/benchmarks.md) and the source of the wrong
-riser contacts that ``tron1_env/hfield_contacts.py`` filters. For a sphere the same contact has a closed form:
-with its centre outside the prism, the closest point of the prism's faces (the top triangle, three side faces, the
-bottom); inside, the nearest face. This module computes it, with MuJoCo Warp's own contact selection, material
-mixing and contact writer, so that the contacts differ from the GJK/EPA ones only where those are wrong.
+riser contacts that ``tron1_env/hfield_contacts.py`` filters. For a sphere a contact has a closed form, here per
+*triangle of the surface* rather than per prism (:func:`point_triangle`): a sphere whose centre is under a triangle
+leaves along the triangle's normal, not through the walls between prisms (a sunk sole then sinks on: MuJoCo C does
+that, and so did this module's first, prism-wise version in training, docs/rough_curriculum.md section 15), and a
+triangle never pushes down. Otherwise the contacts are MuJoCo Warp's: the same triangles, contact choice, material
+mixing and contact writer (its functions).
 
 How it plugs in: before ``put_model`` the collision bits route the spheres' heightfield pairs away from MuJoCo Warp's
 narrowphase (:func:`route_sphere_hfield_pairs`; spheres still meet planes and boxes there), and
@@ -29,12 +31,12 @@ from mujoco_warp._src.types import vec5
 
 from tron1_env.utils.config import ConfigError
 
-MAX_PRISMS = 32
-"""Prism contacts a sphere may have with one heightfield; a sphere is at most 3 cells wide (checked), so 4 x 4 cells."""
+MAX_TRIANGLES = 32
+"""Triangle contacts a sphere may have with one heightfield: at most 3 cells wide (checked), it spans 4 x 4 cells."""
 MIN_DIST_TO_NEXT_CONTACT = 1.0e-3  # as MuJoCo Warp's selection: a contact this close to a chosen one is a duplicate
 
-_vec_prisms = wp.types.vector(length=MAX_PRISMS, dtype=float)
-_mat_prisms = wp.types.matrix(shape=(MAX_PRISMS, 3), dtype=float)
+_vec_triangles = wp.types.vector(length=MAX_TRIANGLES, dtype=float)
+_mat_triangles = wp.types.matrix(shape=(MAX_TRIANGLES, 3), dtype=float)
 
 
 @wp.func
@@ -176,9 +178,9 @@ def _sphere_hfield_contacts(
         cmax = wp.min(ncol - 2, int(wp.floor((p[0] + reach + size[0]) / dx)))
         rmin = wp.max(0, int(wp.floor((p[1] - reach + size[1]) / dy)))
         rmax = wp.min(nrow - 2, int(wp.floor((p[1] + reach + size[1]) / dy)))
-        dists = _vec_prisms()
-        points = _mat_prisms()
-        normals = _mat_prisms()
+        dists = _vec_triangles()
+        points = _mat_triangles()
+        normals = _mat_triangles()
         count = int(0)
         deepest = int(-1)
         for r in range(rmin, rmax + 1):
@@ -198,7 +200,7 @@ def _sphere_hfield_contacts(
                         continue
                     signed, normal = point_triangle(p, v00, t1, v11)
                     dist = signed - radius
-                    if dist >= margin + gap or count >= MAX_PRISMS:
+                    if dist >= margin + gap or count >= MAX_TRIANGLES:
                         continue
                     point = p - normal * (0.5 * (signed + radius))  # midway between the two surfaces
                     dists[count] = dist
