@@ -8,8 +8,8 @@
 # It runs the device notes' fetch-wheels.sh (DEVICE_NOTES, default ../shared/device) and re-cuts its output into
 # .whl/q1 .. .whl/q4 of at most ~50 MB each: a transfer carries the working tree too and holds 64 MiB in all. q1-q3
 # hold the warp wheel in three pieces; q4 the other wheels, the warp checksum (so that the install runs with q4)
-# and warpcache.tgz, the sm_90 binaries of both tasks (scripts/cuda_kernel_cache.py). On the GPU machine, one
-# call each, back to back (a machine waits only ~30 s between calls):
+# and warpcache*.tgz, the sm_90 binaries of both tasks and of a tron1_rough variant (scripts/cuda_kernel_cache.py).
+# On the GPU machine, one call each, back to back (a machine waits only ~30 s between calls):
 #   run(carry=[".whl/q1"], "bash .whl/q1/stage.sh"), then q2, q3, then
 #   run(carry=[".whl/q4"], "bash .whl/q4/stage.sh && source /tmp/site/env.sh && <command>")
 set -euo pipefail
@@ -32,13 +32,17 @@ cat > .whl/q4/stage.sh <<'EOF'
 set -euo pipefail
 here="$(dirname "${BASH_SOURCE[0]}")"
 bash "$here/stage_wheels.sh"
-if [[ -f "$here/warpcache.tgz" ]]; then
-  tar xzf "$here/warpcache.tgz" -C /tmp && echo "kernel cache: $(find /tmp/warpcache -name '*.cubin' | wc -l) binaries"
-fi
+for cache in "$here"/warpcache*.tgz; do
+  [[ -f "$cache" ]] && tar xzf "$cache" -C /tmp
+done
+echo "kernel cache: $(find /tmp/warpcache -name '*.cubin' 2>/dev/null | wc -l) binaries"
 EOF
 chmod +x .whl/q4/stage.sh
 if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" \
     python scripts/cuda_kernel_cache.py --tar .whl/q4/warpcache.tgz
+  # the analytic sphere-heightfield collider's variant of tron1_rough (docs/benchmarks.md, "Ready for the next machine")
+  WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" python scripts/cuda_kernel_cache.py \
+    --tasks tron1_rough --set env.sim.sphere_hfield_collider=analytic --tar .whl/q4/warpcache_analytic.tgz
 fi
 du -sh .whl/q1 .whl/q2 .whl/q3 .whl/q4
