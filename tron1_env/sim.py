@@ -101,7 +101,8 @@ class Simulation:
                 callbacks.append(SphereHfieldCollider(wp.array(spheres, dtype=int), wp.array(hfields, dtype=int)))
             has_hfield = (mjm.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD).any()
             if has_hfield and (cfg.drop_downward_hfield_contacts or cfg.drop_too_deep_hfield_contacts):
-                callbacks.append(HfieldContactFilter(cfg.drop_downward_hfield_contacts, cfg.drop_too_deep_hfield_contacts))
+                drops = (cfg.drop_downward_hfield_contacts, cfg.drop_too_deep_hfield_contacts)
+                callbacks.append(HfieldContactFilter(*drops))
             if callbacks:
                 self.model.callback.contactfilter = callbacks[0] if len(callbacks) == 1 else ContactCallbacks(callbacks)
             self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=cfg.nconmax, njmax=cfg.njmax)

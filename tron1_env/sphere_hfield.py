@@ -290,10 +290,11 @@ def route_sphere_hfield_pairs(mjm: mujoco.MjModel) -> tuple[list[int], list[int]
     others = [g for g in range(mjm.ngeom) if g not in hfields]
     spheres = [g for g in others if geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE and _collides(mjm, g, hfields[0])]
     rest = [g for g in others if geom_type[g] != mujoco.mjtGeom.mjGEOM_SPHERE and _collides(mjm, g, hfields[0])]
-    cell = min(min(2 * mjm.hfield_size[k][0] / (mjm.hfield_ncol[k] - 1), 2 * mjm.hfield_size[k][1] / (mjm.hfield_nrow[k] - 1))
-               for k in mjm.geom_dataid[hfields])
+    size, ncol, nrow = mjm.hfield_size, mjm.hfield_ncol, mjm.hfield_nrow
+    cell = min(min(2 * size[k][0] / (ncol[k] - 1), 2 * size[k][1] / (nrow[k] - 1)) for k in mjm.geom_dataid[hfields])
+    hfield_reach = max(mjm.geom_margin[h] + mjm.geom_gap[h] for h in hfields)
     for g in spheres:
-        width = 2 * (mjm.geom_size[g][0] + mjm.geom_margin[g] + mjm.geom_gap[g])
+        width = 2 * (mjm.geom_size[g][0] + mjm.geom_margin[g] + mjm.geom_gap[g] + hfield_reach)
         if width > 3 * cell:
             raise ConfigError(f"sim.sphere_hfield_collider 'analytic': sphere geom {g} is {width:.3f} m wide, more "
                               f"than three heightfield cells ({cell:.3f} m each)")
