@@ -187,21 +187,26 @@ def test_filter_ground_height_is_the_terrain_height():
     np.testing.assert_allclose(warp_heights[on_hfield], expected[on_hfield], atol=2e-5)
 
 
+def sunk_spheres_beside_risers() -> tuple[mujoco.MjModel, int]:
+    """The stairs and up to NUM spheres whose centres are 3 mm under the surface within 3 cm of a riser (a sole
+    pressed into a tread by a landing); and their number."""
+    terrain, rng = stairs(), np.random.default_rng(2)
+    sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
+    xy = np.stack([t + rng.uniform(0.3, t - 0.3, 4000), rng.uniform(0.3, t - 0.3, 4000)], axis=1)
+    xy = xy[beside_a_riser(sampler, xy)][:NUM]
+    return sphere_scene(terrain, np.column_stack([xy, ground_at(sampler, xy) - 0.003])), len(xy)
+
+
 def test_sunk_spheres_keep_their_support_at_most_as_deep_as_possible():
     """Spheres whose centre is 3 mm inside the solid near the risers (a sole pressed into a tread by a landing):
     plain MuJoCo Warp makes some contacts far deeper than possible (the radius plus the centre's depth below the
     surface straight above it); the filter keeps those contacts, clamped to that bound, so the sphere keeps its
     support."""
-    terrain, rng = stairs(), np.random.default_rng(2)
-    sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
-    xy = np.stack([t + rng.uniform(0.3, t - 0.3, 4000), rng.uniform(0.3, t - 0.3, 4000)], axis=1)
-    xy = xy[beside_a_riser(sampler, xy)][:NUM]
-    ground = ground_at(sampler, xy)
-    mjm = sphere_scene(terrain, np.column_stack([xy, ground - 0.003]))
+    mjm, num = sunk_spheres_beside_risers()
     bound = RADIUS + 0.003
-    plain = warp_forward(mjm, None, num=len(xy))
+    plain = warp_forward(mjm, None, num=num)
     assert (plain["depth"] > bound + 0.01).sum() >= 3, "plain MuJoCo Warp no longer makes too-deep contacts here"
-    both = warp_forward(mjm, HfieldContactFilter(), num=len(xy))
+    both = warp_forward(mjm, HfieldContactFilter(), num=num)
     kept = both["in_solver"] & (both["up"] > 0.5)
     assert (both["depth"][both["in_solver"]] <= bound + 1e-5).all()
     # Every sphere that plain MuJoCo Warp supported from below is still supported.
@@ -241,13 +246,10 @@ def test_analytic_collider_holds_a_sunk_sphere_up():
     """A sphere whose centre is 3 mm under the surface beside a riser (a sole pressed into a tread): it is pushed
     out through the surface, up, never sideways by the walls between the heightfield's prisms (MuJoCo C's prism
     contacts do that, and in training the feet then sank until the shanks touched the ground)."""
-    terrain, rng = stairs(), np.random.default_rng(2)
-    sampler, t = terrain.sampler("cpu"), terrain.cfg.tile_size
-    xy = np.stack([t + rng.uniform(0.3, t - 0.3, 4000), rng.uniform(0.3, t - 0.3, 4000)], axis=1)
-    xy = xy[beside_a_riser(sampler, xy)][:NUM]
-    analytic = analytic_forward(sphere_scene(terrain, np.column_stack([xy, ground_at(sampler, xy) - 0.003])), len(xy))
+    mjm, num = sunk_spheres_beside_risers()
+    analytic = analytic_forward(mjm, num)
     assert (analytic["up"] >= 0).all()
-    assert len(np.unique(analytic["sphere"][analytic["up"] > 0.2])) == len(xy)  # up, or up a ~75-degree riser ramp
+    assert len(np.unique(analytic["sphere"][analytic["up"] > 0.2])) == num  # up, or up a ~75-degree riser ramp
     assert (analytic["depth"] <= RADIUS + 0.003 + 1e-4).all()
     assert (analytic["qacc"][:, 2] > 0).all()  # pushed up, out of the ground
 
@@ -255,7 +257,7 @@ def test_analytic_collider_holds_a_sunk_sphere_up():
 def test_simulation_routes_only_the_sphere_heightfield_pairs(scene):
     """With the analytic collider MuJoCo Warp's narrowphase no longer sees a sphere-heightfield pair, still sees every
     other pair, and the host model (MuJoCo C's, the renderers') keeps its bits."""
-    spec = mujoco.MjSpec.from_string(mujoco.MjSpec().to_xml())
+    spec = mujoco.MjSpec()
     terrain = stairs()
     terrain.add_to_spec(spec)
     body = spec.worldbody.add_body(pos=[terrain.cfg.tile_size * 1.5, 1.0, 1.0])

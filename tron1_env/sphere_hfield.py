@@ -287,9 +287,9 @@ def route_sphere_hfield_pairs(mjm: mujoco.MjModel) -> tuple[list[int], list[int]
     free = [1 << b for b in range(31) if not used & (1 << b)]
     if not free:
         raise ConfigError("sim.sphere_hfield_collider 'analytic' needs one collision bit that no geom uses")
-    others = [g for g in range(mjm.ngeom) if g not in hfields]
-    spheres = [g for g in others if geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE and _collides(mjm, g, hfields[0])]
-    rest = [g for g in others if geom_type[g] != mujoco.mjtGeom.mjGEOM_SPHERE and _collides(mjm, g, hfields[0])]
+    touching = [g for g in range(mjm.ngeom) if g not in hfields and _collides(mjm, g, hfields[0])]
+    spheres = [g for g in touching if geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
+    rest = [g for g in touching if g not in spheres]
     size, ncol, nrow = mjm.hfield_size, mjm.hfield_ncol, mjm.hfield_nrow
     cell = min(min(2 * size[k][0] / (ncol[k] - 1), 2 * size[k][1] / (nrow[k] - 1)) for k in mjm.geom_dataid[hfields])
     hfield_reach = max(mjm.geom_margin[h] + mjm.geom_gap[h] for h in hfields)
