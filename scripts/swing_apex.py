@@ -23,8 +23,9 @@ from barlowwalk.terrain_eval import assign_cells, eval_overrides
 from tron1_env.legged_robot import ground_probe_offsets
 
 
-def swing_apexes(env, policy, probes: torch.Tensor, steps: int, skip: int) -> tuple[list, list, torch.Tensor]:
-    """Per swing of the first episodes: ``(env ids, [K, 2] apexes (under the sole, within the radius), [N] fell)``."""
+def swing_apexes(env, policy, probes: torch.Tensor, steps: int, skip: int) -> tuple[torch.Tensor, ...]:
+    """The swings of the first episodes after ``skip`` steps: ``([K] env ids, [K, 2] apexes (above the ground under
+    the sole, above the highest ground at ``probes`` [P, 2] around it), [N] whether the first episode fell)``."""
     n = env.num_envs
     apex = torch.full((n, 2, 2), -1.0, device=env.device)  # [env, foot, reading]
     alive = torch.ones(n, dtype=torch.bool, device=env.device)
