@@ -23,6 +23,18 @@ from barlowwalk.terrain_eval import assign_cells, eval_overrides
 from tron1_env.legged_robot import ground_probe_offsets
 
 
+def placed_on_cells(checkpoint, types: list[str], levels: list[int], envs_per_cell: int, device: str,
+                    task: str | None = None, sets: list[str] | None = None, seed: int = 1):
+    """``(loaded policy and env, CellAssignment)``: ``envs_per_cell`` envs on every (type, level) cell, walking
+    forward at 0.5 m/s with no randomization and no pushes."""
+    num_envs = envs_per_cell * len(types) * len(levels)
+    loaded = load_policy(checkpoint, device, num_envs, task=task, overrides=eval_overrides(0.5, False, False),
+                         sets=sets, seed=seed)
+    cells = assign_cells(loaded.env.terrain, types, levels, num_envs, loaded.env.device)
+    loaded.env.place_on_tiles(cells.levels, cells.cols)
+    return loaded, cells
+
+
 def swing_apexes(env, policy, probes: torch.Tensor, steps: int, skip: int) -> tuple[torch.Tensor, ...]:
     """The swings of the first episodes after ``skip`` steps: ``([K] env ids, [K, 2] apexes (above the ground under
     the sole, above the highest ground at ``probes`` [P, 2] around it), [N] whether the first episode fell)``."""
@@ -64,12 +76,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="env.KEY=VALUE", help=SET_HELP)
     args = parser.parse_args(argv)
 
-    num_envs = args.envs_per_cell * len(args.types) * len(args.levels)
-    loaded = load_policy(args.checkpoint, args.device, num_envs, task=args.task,
-                         overrides=eval_overrides(0.5, False, False), sets=args.set, seed=args.seed)
+    loaded, cells = placed_on_cells(args.checkpoint, args.types, args.levels, args.envs_per_cell, args.device,
+                                    task=args.task, sets=args.set, seed=args.seed)
     env = loaded.env
-    cells = assign_cells(env.terrain, args.types, args.levels, num_envs, env.device)
-    env.place_on_tiles(cells.levels, cells.cols)
     with torch.inference_mode():
         ids, apexes, fell = swing_apexes(env, loaded.policy, ground_probe_offsets(args.radius, env.device),
                                          args.steps, args.skip)

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import torch
 
-from barlowwalk.loading import load_policy
-from barlowwalk.terrain_eval import assign_cells, eval_overrides
 from eval_fixtures import SMALL_TERRAIN_SETS, TRAINED_FLAT
 from repo_scripts import load_script
 from tron1_env.legged_robot import ground_probe_offsets
@@ -14,11 +12,9 @@ from tron1_env.legged_robot import ground_probe_offsets
 
 def test_swing_apexes_on_flat_ground_and_stairs():
     tool = load_script("scripts/swing_apex.py")
-    loaded = load_policy(TRAINED_FLAT, "cpu", 4, task="tron1_rough", overrides=eval_overrides(0.5, False, False),
-                         sets=SMALL_TERRAIN_SETS, seed=0)
+    loaded, cells = tool.placed_on_cells(TRAINED_FLAT, ["slope_up", "stairs_up"], [0, 2], 1, "cpu",
+                                         task="tron1_rough", sets=SMALL_TERRAIN_SETS, seed=0)
     env = loaded.env
-    cells = assign_cells(env.terrain, ["slope_up", "stairs_up"], [0, 2], 4, env.device)
-    env.place_on_tiles(cells.levels, cells.cols)
     with torch.inference_mode():
         ids, apexes, fell = tool.swing_apexes(env, loaded.policy, ground_probe_offsets(0.15, env.device), 200, 10)
     cell = cells.cell_ids[ids]
