@@ -8,7 +8,8 @@
 # It runs the device notes' fetch-wheels.sh (DEVICE_NOTES, default ../shared/device) and re-cuts its output into
 # .whl/q1 .. .whl/q4 of at most ~50 MB each: a transfer carries the working tree too and holds 64 MiB in all. q1-q3
 # hold the warp wheel in three pieces; q4 the other wheels, the warp checksum (so that the install runs with q4)
-# and warpcache*.tgz, the sm_90 binaries of both tasks and of a tron1_rough variant (scripts/cuda_kernel_cache.py).
+# and warpcache*.tgz, the sm_90 binaries of both tasks and of tron1_rough with MuJoCo Warp's collider
+# (scripts/cuda_kernel_cache.py).
 # On the GPU machine, one call each, back to back (a machine waits only ~30 s between calls):
 #   run(carry=[".whl/q1"], "bash .whl/q1/stage.sh"), then q2, q3, then
 #   run(carry=[".whl/q4"], "bash .whl/q4/stage.sh && source /tmp/site/env.sh && <command>")
@@ -41,8 +42,8 @@ chmod +x .whl/q4/stage.sh
 if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" \
     python scripts/cuda_kernel_cache.py --tar .whl/q4/warpcache.tgz
-  # the analytic sphere-heightfield collider's variant of tron1_rough (docs/benchmarks.md, "Ready for the next machine")
+  # tron1_rough with MuJoCo Warp's own sphere-heightfield collider (checkpoints trained before the analytic default)
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" python scripts/cuda_kernel_cache.py \
-    --tasks tron1_rough --set env.sim.sphere_hfield_collider=analytic --tar .whl/q4/warpcache_analytic.tgz
+    --tasks tron1_rough --set env.sim.sphere_hfield_collider=mujoco_warp --tar .whl/q4/warpcache_mujoco_warp.tgz
 fi
 du -sh .whl/q1 .whl/q2 .whl/q3 .whl/q4

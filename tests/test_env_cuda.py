@@ -72,10 +72,11 @@ class EagerCheckedGraph:
     well, random generator included, and compares the two: the outputs, every tensor of the env and of its parts
     (curricula, randomizer, simulation) and every array of the simulation's data. The physics is shared, so only
     the captured code can differ (two envs stepped side by side would also differ by MuJoCo Warp's float atomics,
-    and chaotic random-action rollouts amplify those)."""
+    and chaotic random-action rollouts amplify those). ``rtol`` is for compiled code, whose fused kernels reorder
+    float sums (``tests/test_env.py::test_compiled_step_matches_eager`` allows the same)."""
 
-    def __init__(self, env, graph_name: str, eager):
-        self.env, self.eager, self.compared = env, eager, 0
+    def __init__(self, env, graph_name: str, eager, rtol: float = 1e-6):
+        self.env, self.eager, self.compared, self.rtol = env, eager, 0, rtol
         self.graphed = getattr(env, graph_name)
         self.warp = warp_arrays(env.sim.data)
         setattr(env, graph_name, self)
@@ -127,11 +128,11 @@ class EagerCheckedGraph:
         out_eager = leaves(self.eager())
         assert out_graph.keys() == out_eager.keys()
         for k, value in out_eager.items():
-            torch.testing.assert_close(out_graph[k], value, atol=1e-6, rtol=1e-6, equal_nan=True, msg=k)
+            torch.testing.assert_close(out_graph[k], value, atol=1e-6, rtol=self.rtol, equal_nan=True, msg=k)
         eager = self.tensors()
         assert graph_values.keys() == eager.keys()
         for k, value in eager.items():
-            torch.testing.assert_close(graph_values[k], value, atol=1e-6, rtol=1e-6, equal_nan=True, msg=str(k))
+            torch.testing.assert_close(graph_values[k], value, atol=1e-6, rtol=self.rtol, equal_nan=True, msg=str(k))
         for k, ref in graph_refs.items():  # the env reads the graph's tensors again, holding these values
             if not torch.equal(ref, graph_values[k]):
                 ref.copy_(graph_values[k])
@@ -157,7 +158,7 @@ def test_captured_step_matches_eager(task, resets, compiled):
     env = tron1_env.make(task, num_envs=64, device="cuda",
                          **{"sim.capture_resets": resets, "sim.compile_torch": compiled})
     name, eager = ("_after_physics_graph", env._after_physics) if resets else ("_post_physics_graph", env._post_physics)
-    checked = EagerCheckedGraph(env, name, eager)
+    checked = EagerCheckedGraph(env, name, eager, rtol=1e-5 if compiled else 1e-6)
     actions = torch.randn(40, 64, 8, device="cuda", generator=torch.Generator("cuda").manual_seed(0))
     with torch.inference_mode():
         for step_actions in actions:

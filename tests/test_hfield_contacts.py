@@ -120,13 +120,17 @@ def test_wrong_heightfield_contacts_leave_the_solver(scene):
 
 
 def test_simulation_installs_the_filter_on_heightfields_only(scene):
-    assert Simulation(scene, 1, "cpu", SimCfg()).model.callback.contactfilter == HfieldContactFilter(True, True)
-    one = SimCfg(drop_too_deep_hfield_contacts=False)
-    assert Simulation(scene, 1, "cpu", one).model.callback.contactfilter == HfieldContactFilter(True, False)
-    off = SimCfg(drop_downward_hfield_contacts=False, drop_too_deep_hfield_contacts=False)
-    assert Simulation(scene, 1, "cpu", off).model.callback.contactfilter is None
+    """With MuJoCo Warp's own sphere-heightfield collider, the filter is the only callback, and only on heightfields."""
+    def callback(mjm, **options):
+        cfg = SimCfg(sphere_hfield_collider="mujoco_warp", **options)
+        return Simulation(mjm, 1, "cpu", cfg).model.callback.contactfilter
+
+    assert callback(scene) == HfieldContactFilter(True, True)
+    assert callback(scene, drop_too_deep_hfield_contacts=False) == HfieldContactFilter(True, False)
+    assert callback(scene, drop_downward_hfield_contacts=False, drop_too_deep_hfield_contacts=False) is None
     plane = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")
-    assert Simulation(plane, 1, "cpu", SimCfg()).model.callback.contactfilter is None
+    assert callback(plane) is None
+    assert Simulation(plane, 1, "cpu", SimCfg()).model.callback.contactfilter is None  # the analytic default too
 
 
 _HFIELD_TYPE = int(mujoco.mjtGeom.mjGEOM_HFIELD)
@@ -266,7 +270,7 @@ def test_simulation_routes_only_the_sphere_heightfield_pairs(scene):
     body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0], pos=[0, 0, -0.2], contype=1, conaffinity=0)
     mjm = spec.compile()
     contype, conaffinity = mjm.geom_contype.copy(), mjm.geom_conaffinity.copy()
-    sim = Simulation(mjm, 1, "cpu", SimCfg(sphere_hfield_collider="analytic"))
+    sim = Simulation(mjm, 1, "cpu", SimCfg())  # the analytic collider is the default
     np.testing.assert_array_equal(sim.mjm.geom_contype, contype)
     np.testing.assert_array_equal(sim.mjm.geom_conaffinity, conaffinity)
     collider, contact_filter = sim.model.callback.contactfilter

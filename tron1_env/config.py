@@ -81,11 +81,12 @@ class SimCfg:
     """Likewise sphere-heightfield contacts deeper than the sphere's radius while its centre is above the ground;
     where the centre is below the surface, clamp a contact's depth to the radius plus that depth. MuJoCo Warp 4.0.0
     makes such contacts on riser ramps and under soles pressed into a tread, where they throw the feet up."""
-    sphere_hfield_collider: Literal["mujoco_warp", "analytic"] = "mujoco_warp"
-    """Who makes the sphere-heightfield contacts (the sole spheres' on every heightfield task): MuJoCo Warp's
-    GJK/EPA per prism, or the closed form of :mod:`tron1_env.sphere_hfield` per triangle of the surface (MuJoCo
-    Warp's contact choice and materials; closer to MuJoCo C at risers, and a sunk sphere is pushed up, not
-    sideways). Off by default until a GPU has timed and trained it (docs/benchmarks.md). No effect on a plane."""
+    sphere_hfield_collider: Literal["mujoco_warp", "analytic"] = "analytic"
+    """Who makes the sphere-heightfield contacts (the sole spheres' on every heightfield task): the closed form of
+    :mod:`tron1_env.sphere_hfield` per triangle of the surface (MuJoCo Warp's contact choice and materials; closer to
+    MuJoCo C at risers, and a sunk sphere is pushed up, not sideways), or MuJoCo Warp's GJK/EPA per prism. The closed
+    form makes tron1_rough's step at 4096 envs 8.9 ms instead of 11.5 on an H100 and climbed the curriculum at least
+    as well (docs/benchmarks.md, docs/rough_curriculum.md section 17). No effect on a plane."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
     capture_torch: bool = True

@@ -67,7 +67,7 @@ env:
     njmax: 192
     drop_downward_hfield_contacts: true
     drop_too_deep_hfield_contacts: true
-    sphere_hfield_collider: mujoco_warp
+    sphere_hfield_collider: analytic
     graph_capture: true
     capture_torch: true
     capture_resets: true
