@@ -90,6 +90,11 @@ def walk_frozen(checkpoint, types: list[str], levels: list[int], envs_per_cell: 
     return episodes, cells, env
 
 
+def share(flags: torch.Tensor) -> float:
+    """The fraction of ``flags`` that are true (NaN for none)."""
+    return float(flags.float().mean()) if flags.numel() else float("nan")
+
+
 def cell_rows(episodes: Episodes, cells, min_distance: float) -> list[dict[str, object]]:
     """One row per cell: episodes, the shares up / stay / down by a fall / down by walking too little, and of the
     judged episodes without a fall the median walked fraction and the share at each of ``FRACTIONS``."""
@@ -101,7 +106,6 @@ def cell_rows(episodes: Episodes, cells, min_distance: float) -> list[dict[str, 
         up, down, fell = episodes.up[mine], episodes.down[mine], episodes.fell[mine]
         judged = mine & ~episodes.fell & (episodes.commanded >= min_distance)
         fraction = episodes.walked[judged] / episodes.commanded[judged]
-        share = (lambda x: float(x.float().mean()) if x.numel() else float("nan"))
         rows.append({
             "type": terrain_type, "level": level, "episodes": count, "up": share(up), "stay": share(~up & ~down),
             "down_fall": share(down & fell), "down_slow": share(down & ~fell), "judged": int(judged.sum()),

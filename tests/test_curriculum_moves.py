@@ -1,5 +1,5 @@
-"""scripts/curriculum_moves.py: the terrain curriculum's decisions of a walking policy, recorded with the levels
-frozen, agree with what happened in the episodes."""
+"""scripts/curriculum_moves.py: the terrain curriculum's decisions of a walking policy are recorded for every episode
+that ends, by the env's own rule, and none is applied (the levels stay frozen)."""
 
 from __future__ import annotations
 
