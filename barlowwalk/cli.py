@@ -22,6 +22,15 @@ SET_HELP = (
 )
 
 
+def add_cell_walk_args(parser: argparse.ArgumentParser) -> None:
+    """The env options of the scripts that walk a checkpoint's policy on fixed terrain cells: ``--device``,
+    ``--seed``, ``--task`` and ``--set``."""
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--task", help="the env of another task (default: the checkpoint's)")
+    parser.add_argument("--set", action="append", default=[], metavar="env.KEY=VALUE", help=SET_HELP)
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", help="registered task (default: tron1_flat, or the one of --config)")
     parser.add_argument("--algo", help="algo config in configs/algos/ (default: barlow): barlow, ppo_no_barlow, "

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import torch
 
-from barlowwalk.cli import SET_HELP
+from barlowwalk.cli import add_cell_walk_args
 from barlowwalk.loading import load_policy
 from barlowwalk.terrain_eval import assign_cells
 from tron1_env.utils.config import ConfigError
@@ -122,10 +122,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--levels", nargs="+", type=int, default=[1, 2, 3, 4, 5])
     parser.add_argument("--envs_per_cell", type=int, default=20)
     parser.add_argument("--steps", type=int, default=1100, help="policy steps (default 1100: one 20 s episode each)")
-    parser.add_argument("--device", default="cpu")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--task", help="the env of another task (default: the checkpoint's)")
-    parser.add_argument("--set", action="append", default=[], metavar="env.KEY=VALUE", help=SET_HELP)
+    add_cell_walk_args(parser)
     args = parser.parse_args(argv)
 
     episodes, cells, env = walk_frozen(args.checkpoint, args.types, args.levels, args.envs_per_cell, args.steps,

@@ -17,7 +17,7 @@ import argparse
 
 import torch
 
-from barlowwalk.cli import SET_HELP
+from barlowwalk.cli import add_cell_walk_args
 from barlowwalk.loading import load_policy
 from barlowwalk.terrain_eval import assign_cells, eval_overrides
 from tron1_env.legged_robot import ground_probe_offsets
@@ -70,10 +70,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--radius", type=float, default=0.15, help="m (default 0.15)")
     parser.add_argument("--steps", type=int, default=400)
     parser.add_argument("--skip", type=int, default=20, help="first steps whose swings do not count")
-    parser.add_argument("--device", default="cpu")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--task", help="the env of another task (default: the checkpoint's)")
-    parser.add_argument("--set", action="append", default=[], metavar="env.KEY=VALUE", help=SET_HELP)
+    add_cell_walk_args(parser)
     args = parser.parse_args(argv)
 
     loaded, cells = placed_on_cells(args.checkpoint, args.types, args.levels, args.envs_per_cell, args.device,
