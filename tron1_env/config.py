@@ -85,8 +85,8 @@ class SimCfg:
     """Who makes the sphere-heightfield contacts (the sole spheres' on every heightfield task): the closed form of
     :mod:`tron1_env.sphere_hfield` per triangle of the surface (MuJoCo Warp's contact choice and materials; closer to
     MuJoCo C at risers, and a sunk sphere is pushed up, not sideways), or MuJoCo Warp's GJK/EPA per prism. The closed
-    form makes tron1_rough's step at 4096 envs 8.9 ms instead of 11.5 on an H100 and climbed the curriculum at least
-    as well (docs/benchmarks.md, docs/rough_curriculum.md section 17). No effect on a plane."""
+    form makes tron1_rough's step at 4096 envs 8.9 ms instead of 11.5 on an H100, and a policy trained with it climbed
+    the curriculum as far (docs/benchmarks.md, docs/rough_curriculum.md section 17). No effect on a plane."""
     graph_capture: bool = True
     """On CUDA, replay the substeps of a policy step as one captured CUDA graph."""
     capture_torch: bool = True
