@@ -63,7 +63,10 @@ def test_rollout_update_is_rsl_rls_update(algo):
     """Two whole updates (5 epochs x 4 mini-batches, trajectories starting inside both rollouts) from the same seed:
     the same losses, learning rate, parameters and optimizer state. The projector of ``barlow`` is left out: the
     Barlow loss standardises u over the batch, so the gradient of its last bias is rounding noise, which Adam
-    (dividing by the root of the second moment) turns into steps of the learning rate in either direction."""
+    (dividing by the root of the second moment) turns into steps of the learning rate in either direction. That noise
+    reaches the history encoder through the Barlow gradient, so ``barlow``'s other parameters agree to a twentieth of
+    an Adam step (5e-5 at the initial learning rate 1e-3; on an AMD EPYC they differ by up to 3e-5, on the Intel
+    Xeons of earlier runs by less than 1e-5); ``ppo_no_barlow``'s parameters agree to 1e-5."""
     reference, expected = run_updates(algo, "trajectories")
     runner, losses = run_updates(algo, "rollout")
     assert reference.alg.storage.dones[:-1].sum() > 10  # trajectories start inside the rollout
@@ -77,7 +80,7 @@ def test_rollout_update_is_rsl_rls_update(algo):
         for (name, got), want in zip(model.state_dict().items(), ref.state_dict().values()):
             if algo == "barlow" and name.startswith("projector."):
                 continue
-            torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5, msg=name)
+            torch.testing.assert_close(got, want, rtol=1e-4, atol=5e-5 if algo == "barlow" else 1e-5, msg=name)
     got_state, want_state = runner.alg.optimizer.state_dict(), reference.alg.optimizer.state_dict()
     (got_group,), (want_group,) = got_state["param_groups"], want_state["param_groups"]
     assert isinstance(got_group["lr"], float)  # a float again: rsl-rl's checkpoint format
