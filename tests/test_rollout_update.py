@@ -66,7 +66,7 @@ def test_rollout_update_is_rsl_rls_update(algo):
     (dividing by the root of the second moment) turns into steps of the learning rate in either direction. That noise
     reaches the history encoder through the Barlow gradient, so ``barlow``'s other parameters agree to a twentieth of
     an Adam step (5e-5 at the initial learning rate 1e-3; on an AMD EPYC they differ by up to 3e-5, on the Intel
-    Xeons of earlier runs by less than 1e-5); ``ppo_no_barlow``'s parameters agree to 1e-5."""
+    Xeons of earlier runs within the former 1e-5); ``ppo_no_barlow``'s parameters agree to 1e-5."""
     reference, expected = run_updates(algo, "trajectories")
     runner, losses = run_updates(algo, "rollout")
     assert reference.alg.storage.dones[:-1].sum() > 10  # trajectories start inside the rollout
