@@ -24,7 +24,7 @@ from barlowwalk.cli import add_cell_walk_args
 from barlowwalk.loading import load_policy
 from barlowwalk.terrain_eval import assign_cells
 from tron1_env.utils.config import ConfigError
-from tron1_env.terrain import commanded_distance_moves
+from tron1_env.terrain import commanded_distance_moves, commanded_progress
 
 FRACTIONS = (0.6, 0.7)
 """Walked fractions of the commanded distance whose share the table reports besides the rule's own."""
@@ -61,8 +61,7 @@ def record_frozen(env) -> list[dict[str, torch.Tensor]]:
         displacement, commanded = base_xy - curriculum.start_xy, curriculum.commanded_xy
         up, down = commanded_distance_moves(displacement, commanded, fell, curriculum.tile_size, cfg.min_distance,
                                             cfg.up_fraction, cfg.down_fraction)
-        length = commanded.norm(dim=1)
-        walked = (displacement * commanded).sum(dim=1) / length.clamp(min=1e-6)
+        walked, length = commanded_progress(displacement, commanded)
         ids = mask.nonzero()[:, 0]
         calls.append({"env_ids": ids, "up": up[ids], "down": down[ids], "fell": fell[ids], "walked": walked[ids],
                       "commanded": length[ids]})
@@ -76,13 +75,14 @@ def walk_frozen(checkpoint, types: list[str], levels: list[int], envs_per_cell: 
     """Run the checkpoint's policy for ``steps`` policy steps with ``envs_per_cell`` envs on every (type, level)
     cell and the curriculum frozen: ``(Episodes, CellAssignment, env)``."""
     num_envs = envs_per_cell * len(types) * len(levels)
-    loaded = load_policy(checkpoint, device, num_envs, task=task, sets=sets, seed=seed)
+    # The recorder is Python: a captured CUDA step would replay the resets without it, so the torch code runs eagerly.
+    eager = [*(sets or []), "env.sim.capture_torch=false"]
+    loaded = load_policy(checkpoint, device, num_envs, task=task, sets=eager, seed=seed)
     env = loaded.env
     cells = assign_cells(env.terrain, types, levels, num_envs, env.device)
     calls = record_frozen(env)
     env.terrain_curriculum.place(cells.levels, cells.cols)
-    env.env_origins.copy_(env.terrain_curriculum.env_origins())
-    obs = env.reset()  # judges no episode: none has run yet
+    obs = env.reset()  # judges no episode (none has run yet) and respawns every env on its placed tile
     with torch.inference_mode():
         for _ in range(steps):
             obs, _, _, _ = env.step(loaded.policy(obs))

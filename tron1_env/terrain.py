@@ -60,6 +60,7 @@ __all__ = [
     "assign_tiles",
     "curriculum_moves",
     "commanded_distance_moves",
+    "commanded_progress",
     "update_levels",
     "spawn_positions",
 ]
@@ -554,6 +555,13 @@ def curriculum_moves(
     return up, down
 
 
+def commanded_progress(displacement: torch.Tensor, commanded: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """``([N] progress, [N] commanded length)`` (m): ``displacement`` [N, 2] along the commanded one ``commanded``
+    [N, 2], and the latter's length (the reading of :func:`commanded_distance_moves`)."""
+    expected = commanded.norm(dim=1)
+    return (displacement * commanded).sum(dim=1) / expected.clamp(min=1e-6), expected
+
+
 def commanded_distance_moves(
     displacement: torch.Tensor,
     commanded: torch.Tensor,
@@ -574,8 +582,7 @@ def commanded_distance_moves(
     for less than ``min_distance`` (standing, turning on the spot) say nothing about the terrain.
     Non-finite inputs (a blown-up env) move neither way.
     """
-    expected = commanded.norm(dim=1)
-    progress = (displacement * commanded).sum(dim=1) / expected.clamp(min=1e-6)
+    progress, expected = commanded_progress(displacement, commanded)
     finite = torch.isfinite(progress)
     judged = expected >= min_distance
     up = finite & ((progress > tile_size / 2) | (~fell & judged & (progress >= up_fraction * expected)))
