@@ -44,12 +44,17 @@ def probe(env, policy, num_steps: int, level: int) -> dict:
     start_all_on(env, level)
 
     term, sensors = env.cfg.termination, env.cfg.robot.termination_contact_sensors
+    if env.sim.ground_touch is not None:  # termination.body_contact: probes tell a touch, not which body's
+        sensors = ["body_contact"]
     causes = {name: torch.zeros(n, dtype=torch.bool, device=dev) for name in [*sensors, "tilt", "low", "blowup"]}
     check = env._check_termination
 
     def check_and_record() -> None:  # the causes of this step's falls, read before the reset overwrites the state
         check()
-        contact = env.sim.sensordata[:, env.termination_sensor_cols] > 0
+        if env.sim.ground_touch is not None:
+            contact = (env.sim.ground_touch > 0).unsqueeze(1)
+        else:
+            contact = env.sim.sensordata[:, env.termination_sensor_cols] > 0
         now = {name: contact[:, k] for k, name in enumerate(sensors)}
         now["tilt"] = -env.projected_gravity[:, 2] < math.cos(term.max_tilt)
         now["low"] = env.base_height < term.min_base_height

@@ -236,6 +236,11 @@ class TerminationCfg:
     """Episode ends as a fall when the base is lower than this above the terrain (m)."""
     max_joint_vel: float = 100.0
     """Any joint faster than this (rad/s), or a non-finite state, counts as a blow-up: reset and counted."""
+    body_contact: Literal["sensors", "probes"] = "sensors"
+    """How a ground contact of the geoms of ``robot.termination_contact_sensors``' bodies is found: ``sensors``, those
+    MuJoCo contact sensors (the geoms collide with the ground); ``probes``, the geoms collide with nothing and probe
+    spheres test them against the ground once per step (:mod:`tron1_env.ground_touch`: the same falls without
+    MuJoCo Warp's capsule and box heightfield collisions)."""
 
 
 @dataclass

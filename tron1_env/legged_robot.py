@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 
 import mujoco
+import numpy as np
 import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
@@ -65,7 +66,8 @@ class LeggedRobot(VecEnv):
         self.terrain = Terrain(cfg.terrain) if cfg.terrain.type != "plane" else None
         self.ground = self.terrain.sampler(self.device) if self.terrain is not None else FlatGround()
         mjm = self._build_model()
-        self.sim = Simulation(mjm, self.num_envs, self.device, cfg.sim, self._per_world_fields())
+        touch_geoms = self._termination_geoms(mjm) if cfg.termination.body_contact == "probes" else ()
+        self.sim = Simulation(mjm, self.num_envs, self.device, cfg.sim, self._per_world_fields(), touch_geoms)
         self._find_indices(mjm)
         self._init_buffers()
         self._prepare_rewards()
@@ -127,6 +129,32 @@ class LeggedRobot(VecEnv):
         for name in ("default_joint_pos", "kp", "kd"):
             if len(getattr(robot, name)) != n:
                 raise ConfigError(f"'robot.{name}' needs {n} values, one per joint {self.joint_names}.")
+
+    def _termination_geoms(self, mjm: mujoco.MjModel) -> tuple[int, ...]:
+        """The colliding geoms that ``robot.termination_contact_sensors`` watch: those of a sensor's body (``body1``),
+        subtree (``subtree1``) or geom (``geom1``)."""
+        geoms = []
+        for name in self.cfg.robot.termination_contact_sensors:
+            sensor = self._named(mjm, "sensor", name)
+            kind, obj = int(mjm.sensor_objtype[sensor.id]), int(mjm.sensor_objid[sensor.id])
+            if kind == mujoco.mjtObj.mjOBJ_GEOM:
+                watched = [obj]
+            elif kind == mujoco.mjtObj.mjOBJ_BODY:
+                watched = np.flatnonzero(mjm.geom_bodyid == obj).tolist()
+            elif kind == mujoco.mjtObj.mjOBJ_XBODY:
+                in_subtree = [b for b in range(mjm.nbody) if self._in_subtree(mjm, b, obj)]
+                watched = np.flatnonzero(np.isin(mjm.geom_bodyid, in_subtree)).tolist()
+            else:
+                raise ConfigError(f"termination.body_contact 'probes': sensor '{name}' watches no geom, body or "
+                                  "subtree (body1, subtree1 or geom1).")
+            geoms += [g for g in watched if mjm.geom_contype[g] or mjm.geom_conaffinity[g]]
+        return tuple(sorted(set(geoms)))
+
+    @staticmethod
+    def _in_subtree(mjm: mujoco.MjModel, body: int, root: int) -> bool:
+        while body != root and body != 0:
+            body = int(mjm.body_parentid[body])
+        return body == root
 
     def _sole_points(self, mjm: mujoco.MjModel) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The foot bodies' colliding geoms [G], and per geom 4 points in its frame [G, 4, 3] with a radius [G, 1]:
@@ -363,7 +391,10 @@ class LeggedRobot(VecEnv):
         """Falls (ground contact of the torso/legs, tilt, base too low, blow-ups: non-finite state or action, joint
         speed past ``termination.max_joint_vel``, physics overflow) and time-outs."""
         term = self.cfg.termination
-        torso_contact = (self.sim.sensordata[:, self.termination_sensor_cols] > 0).any(dim=1)
+        if self.sim.ground_touch is not None:
+            torso_contact = self.sim.ground_touch > 0
+        else:
+            torso_contact = (self.sim.sensordata[:, self.termination_sensor_cols] > 0).any(dim=1)
         tilted = -self.projected_gravity[:, 2] < math.cos(term.max_tilt)
         too_low = self.base_height < term.min_base_height
         state = torch.cat([self.sim.qpos, self.sim.qvel], dim=1)

@@ -24,8 +24,9 @@ import torch
 import warp as wp
 
 from tron1_env.config import SimCfg
+from tron1_env.ground_touch import GroundTouch
 from tron1_env.hfield_contacts import HfieldContactFilter
-from tron1_env.sphere_hfield import SphereHfieldCollider, route_sphere_hfield_pairs
+from tron1_env.sphere_hfield import SphereHfieldCollider, collides, route_sphere_hfield_pairs
 from tron1_env.utils.device import resolve_device
 
 # Model fields MuJoCo Warp derives from masses, inertias and CoMs: per-world (batched) wherever body_mass,
@@ -71,6 +72,8 @@ class Simulation:
         cfg: Physics settings.
         per_world_fields: Model fields given a leading N dimension, so they can differ per world
             (e.g. ``actuator_gainprm`` for per-env PD gains); see :attr:`model_views`.
+        touch_geoms: Geoms that only have to detect the ground (:mod:`tron1_env.ground_touch`): they collide with
+            nothing, and :attr:`ground_touch` [N] (int32) is 1 where one of them touches it after a :meth:`step`.
     """
 
     def __init__(
@@ -80,6 +83,7 @@ class Simulation:
         device: str | torch.device,
         cfg: SimCfg,
         per_world_fields: tuple[str, ...] = (),
+        touch_geoms: tuple[int, ...] = (),
     ) -> None:
         wp.init()
         wp.config.log_level = wp.LOG_WARNING
@@ -89,9 +93,15 @@ class Simulation:
         self.wp_device = wp.device_from_torch(self.device)
         self.mjm = mjm
         apply_sim_options(mjm, cfg)
-        device_mjm, spheres, hfields = mjm, [], []
-        if cfg.sphere_hfield_collider == "analytic":
+        device_mjm, spheres, hfields, grounds = mjm, [], [], []
+        if cfg.sphere_hfield_collider == "analytic" or touch_geoms:
             device_mjm = copy.deepcopy(mjm)  # the host model keeps its bits (MuJoCo C, renderers)
+        if touch_geoms:
+            others = [g for g in range(mjm.ngeom) if g not in touch_geoms]
+            grounds = [g for g in others if any(collides(mjm, t, g) for t in touch_geoms)]
+            device_mjm.geom_contype[list(touch_geoms)] = 0
+            device_mjm.geom_conaffinity[list(touch_geoms)] = 0
+        if cfg.sphere_hfield_collider == "analytic":
             spheres, hfields = route_sphere_hfield_pairs(device_mjm)
         with wp.ScopedDevice(self.wp_device):
             self.model = mjw.put_model(device_mjm, batch_sizes={name: num_envs for name in per_world_fields})
@@ -106,6 +116,7 @@ class Simulation:
             if callbacks:
                 self.model.callback.contactfilter = callbacks[0] if len(callbacks) == 1 else ContactCallbacks(callbacks)
             self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=cfg.nconmax, njmax=cfg.njmax)
+            self._ground_touch = GroundTouch(mjm, list(touch_geoms), grounds, num_envs) if touch_geoms else None
         d = self.data
         self.qpos = wp.to_torch(d.qpos)  # [N, nq]
         self.qvel = wp.to_torch(d.qvel)  # [N, nv]
@@ -122,6 +133,7 @@ class Simulation:
         self.xfrc_applied = wp.to_torch(d.xfrc_applied)  # [N, nbody, 6] (force, torque) in world frame
         self.sensordata = wp.to_torch(d.sensordata)  # [N, nsensordata]
         self.overflow = wp.to_torch(d.overflow)  # [N] int bitmask, sticky until the world is reset
+        self.ground_touch = wp.to_torch(self._ground_touch.touch) if self._ground_touch is not None else None  # [N]
         self.model_views = {name: wp.to_torch(getattr(self.model, name)) for name in per_world_fields}
         self._reset_mask = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
         self._reset_mask_wp = wp.from_torch(self._reset_mask)
@@ -247,6 +259,8 @@ class Simulation:
                 mjw.step(self.model, self.data)
         finally:
             opt.disableflags = flags
+        if self._ground_touch is not None:  # on the poses the sensors read: the last substep's, before integrating
+            self._ground_touch(self.model, self.data)
         # mj_step computes positions before integrating: refresh body poses and velocities so that they
         # belong to the final qpos/qvel (sensors keep the last substep's contact forces).
         mjw.kinematics(self.model, self.data)

@@ -260,7 +260,8 @@ def _sphere_hfield_contacts(
             )  # fmt: skip
 
 
-def _collides(mjm: mujoco.MjModel, g1: int, g2: int) -> bool:
+def collides(mjm: mujoco.MjModel, g1: int, g2: int) -> bool:
+    """Whether MuJoCo's collision bits (``contype`` / ``conaffinity``) let geoms ``g1`` and ``g2`` collide."""
     return bool((mjm.geom_contype[g1] & mjm.geom_conaffinity[g2]) or (mjm.geom_contype[g2] & mjm.geom_conaffinity[g1]))
 
 
@@ -287,7 +288,7 @@ def route_sphere_hfield_pairs(mjm: mujoco.MjModel) -> tuple[list[int], list[int]
     free = [1 << b for b in range(31) if not used & (1 << b)]
     if not free:
         raise ConfigError("sim.sphere_hfield_collider 'analytic' needs one collision bit that no geom uses")
-    touching = [g for g in range(mjm.ngeom) if g not in hfields and _collides(mjm, g, hfields[0])]
+    touching = [g for g in range(mjm.ngeom) if g not in hfields and collides(mjm, g, hfields[0])]
     spheres = [g for g in touching if geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
     rest = [g for g in touching if g not in spheres]
     size, ncol, nrow = mjm.hfield_size, mjm.hfield_ncol, mjm.hfield_nrow
