@@ -26,7 +26,7 @@ import numpy as np
 import warp as wp
 
 from tron1_env.utils.config import ConfigError
-from tron1_env.sphere_hfield import point_triangle
+from tron1_env.sphere_hfield import cell_corners, cells_within, point_triangle
 
 BOX_PROBE_SPACING = 0.05
 """Largest gap between a box's probe points (m): a ground edge can reach that far into a face between them."""
@@ -64,20 +64,10 @@ def _hfield_clearance(
     clearance = float(1.0e10)
     if wp.abs(p[0]) > size[0] + radius or wp.abs(p[1]) > size[1] + radius or p[2] - radius > size[2]:
         return clearance
-    dx = 2.0 * size[0] / float(ncol - 1)
-    dy = 2.0 * size[1] / float(nrow - 1)
-    cmin = wp.max(0, int(wp.floor((p[0] - radius + size[0]) / dx)))
-    cmax = wp.min(ncol - 2, int(wp.floor((p[0] + radius + size[0]) / dx)))
-    rmin = wp.max(0, int(wp.floor((p[1] - radius + size[1]) / dy)))
-    rmax = wp.min(nrow - 2, int(wp.floor((p[1] + radius + size[1]) / dy)))
+    cmin, cmax, rmin, rmax = cells_within(p, radius, size, nrow, ncol)
     for r in range(rmin, rmax + 1):
         for c in range(cmin, cmax + 1):
-            x0 = float(c) * dx - size[0]
-            y0 = float(r) * dy - size[1]
-            v00 = wp.vec3(x0, y0, hfield_data[adr + r * ncol + c] * size[2])
-            v10 = wp.vec3(x0 + dx, y0, hfield_data[adr + r * ncol + c + 1] * size[2])
-            v01 = wp.vec3(x0, y0 + dy, hfield_data[adr + (r + 1) * ncol + c] * size[2])
-            v11 = wp.vec3(x0 + dx, y0 + dy, hfield_data[adr + (r + 1) * ncol + c + 1] * size[2])
+            v00, v10, v01, v11 = cell_corners(c, r, size, nrow, ncol, adr, hfield_data)
             for half in range(2):
                 t1 = v10
                 if half == 1:

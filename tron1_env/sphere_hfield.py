@@ -100,6 +100,34 @@ def point_triangle(p: wp.vec3, t0: wp.vec3, t1: wp.vec3, t2: wp.vec3):
     return distance, normal
 
 
+@wp.func
+def cells_within(p: wp.vec3, reach: float, size: wp.vec4, nrow: int, ncol: int):
+    """``(cmin, cmax, rmin, rmax)``: the heightfield cells whose xy lies within ``reach`` of ``p`` (heightfield
+    frame), clamped to the grid."""
+    dx = 2.0 * size[0] / float(ncol - 1)
+    dy = 2.0 * size[1] / float(nrow - 1)
+    cmin = wp.max(0, int(wp.floor((p[0] - reach + size[0]) / dx)))
+    cmax = wp.min(ncol - 2, int(wp.floor((p[0] + reach + size[0]) / dx)))
+    rmin = wp.max(0, int(wp.floor((p[1] - reach + size[1]) / dy)))
+    rmax = wp.min(nrow - 2, int(wp.floor((p[1] + reach + size[1]) / dy)))
+    return cmin, cmax, rmin, rmax
+
+
+@wp.func
+def cell_corners(c: int, r: int, size: wp.vec4, nrow: int, ncol: int, adr: int, hfield_data: wp.array(dtype=float)):
+    """``(v00, v10, v01, v11)``: the corners of cell (column ``c``, row ``r``) in the heightfield's frame. MuJoCo
+    splits the cell into the triangles ``v00 v10 v11`` and ``v00 v01 v11``."""
+    dx = 2.0 * size[0] / float(ncol - 1)
+    dy = 2.0 * size[1] / float(nrow - 1)
+    x0 = float(c) * dx - size[0]
+    y0 = float(r) * dy - size[1]
+    v00 = wp.vec3(x0, y0, hfield_data[adr + r * ncol + c] * size[2])
+    v10 = wp.vec3(x0 + dx, y0, hfield_data[adr + r * ncol + c + 1] * size[2])
+    v01 = wp.vec3(x0, y0 + dy, hfield_data[adr + (r + 1) * ncol + c] * size[2])
+    v11 = wp.vec3(x0 + dx, y0 + dy, hfield_data[adr + (r + 1) * ncol + c + 1] * size[2])
+    return v00, v10, v01, v11
+
+
 @wp.kernel
 def _sphere_hfield_contacts(
     spheres: wp.array(dtype=int),
@@ -172,12 +200,7 @@ def _sphere_hfield_contacts(
         nrow = hfield_nrow[dataid]
         ncol = hfield_ncol[dataid]
         adr = hfield_adr[dataid]
-        dx = 2.0 * size[0] / float(ncol - 1)
-        dy = 2.0 * size[1] / float(nrow - 1)
-        cmin = wp.max(0, int(wp.floor((p[0] - reach + size[0]) / dx)))
-        cmax = wp.min(ncol - 2, int(wp.floor((p[0] + reach + size[0]) / dx)))
-        rmin = wp.max(0, int(wp.floor((p[1] - reach + size[1]) / dy)))
-        rmax = wp.min(nrow - 2, int(wp.floor((p[1] + reach + size[1]) / dy)))
+        cmin, cmax, rmin, rmax = cells_within(p, reach, size, nrow, ncol)
         dists = _vec_triangles()
         points = _mat_triangles()
         normals = _mat_triangles()
@@ -185,13 +208,7 @@ def _sphere_hfield_contacts(
         deepest = int(-1)
         for r in range(rmin, rmax + 1):
             for c in range(cmin, cmax + 1):
-                # The cell's corners; MuJoCo splits it along the (c, r)-(c+1, r+1) diagonal.
-                x0 = float(c) * dx - size[0]
-                y0 = float(r) * dy - size[1]
-                v00 = wp.vec3(x0, y0, hfield_data[adr + r * ncol + c] * size[2])
-                v10 = wp.vec3(x0 + dx, y0, hfield_data[adr + r * ncol + c + 1] * size[2])
-                v01 = wp.vec3(x0, y0 + dy, hfield_data[adr + (r + 1) * ncol + c] * size[2])
-                v11 = wp.vec3(x0 + dx, y0 + dy, hfield_data[adr + (r + 1) * ncol + c + 1] * size[2])
+                v00, v10, v01, v11 = cell_corners(c, r, size, nrow, ncol, adr, hfield_data)
                 for half in range(2):
                     t1 = v10
                     if half == 1:
