@@ -131,7 +131,7 @@ def test_terrain_curriculum_moves_robots_by_their_commanded_distance(env):
     # env: (start level, displacement from the start, commanded displacement, timed out (else fell), in the mask)
     cases = {
         0: (1, [2.0, 0.3], [2.4, 0.0], True, True),  # walked 0.83 of 2.4 m along it: up
-        1: (1, [1.5, 0.0], [2.4, 0.0], True, True),  # 0.63 of it: between the fractions, stays
+        1: (1, [1.3, 0.0], [2.4, 0.0], True, True),  # 0.54 of it: between the fractions (0.5, 0.6), stays
         2: (1, [0.8, 1.5], [2.4, 0.0], True, True),  # 0.33 along it (the sideways 1.5 m does not count): down
         3: (1, [1.9, 0.0], [2.4, 0.0], False, True),  # fell: down
         4: (1, [0.0, 2.2], [0.0, 2.4], False, True),  # fell, but past the tile edge along its command first: up

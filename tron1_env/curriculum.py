@@ -52,8 +52,11 @@ class TerrainCurriculumCfg:
     min_distance: float = 2.0
     """commanded_distance: episodes that commanded a displacement shorter than this (m) move only by a fall (down)
     or by walking past the tile edge (up); 2 m leaves the 3 m spawn platform."""
-    up_fraction: float = 0.8
-    """commanded_distance: share of the commanded displacement a timed-out episode must walk to move up."""
+    up_fraction: float = 0.6
+    """commanded_distance: share of the commanded displacement a timed-out episode must walk to move up. 0.6 since
+    the eighteenth session (0.8 before): the policy walks a median 0.6-0.8 of what its commands ask, and at 0.6 the
+    stairs envs reach taller risers sooner and learn them at least as well (docs/rough_curriculum.md, sections 18
+    and 19); the fixed-level evaluation counts half the commanded distance a success."""
     down_fraction: float = 0.5
     """commanded_distance: an episode that walks less than this share of it moves down."""
 

@@ -568,7 +568,7 @@ def commanded_distance_moves(
     fell: torch.Tensor,
     tile_size: float,
     min_distance: float = 2.0,
-    up_fraction: float = 0.8,
+    up_fraction: float = 0.6,
     down_fraction: float = 0.5,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """The rule measured against the episode's own commands, at the end of an episode.

@@ -255,7 +255,7 @@ env:
       spawn_margin: 0.3
       rule: commanded_distance
       min_distance: 2.0
-      up_fraction: 0.8
+      up_fraction: 0.6
       down_fraction: 0.5
     commands:
       enabled: true
