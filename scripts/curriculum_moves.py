@@ -24,7 +24,7 @@ from barlowwalk.cli import add_cell_walk_args
 from barlowwalk.loading import load_policy
 from barlowwalk.terrain_eval import assign_cells
 from tron1_env.utils.config import ConfigError
-from tron1_env.terrain import commanded_distance_moves, commanded_progress
+from tron1_env.terrain import commanded_progress
 
 FRACTIONS = (0.6, 0.7)
 """Walked fractions of the commanded distance whose share the table reports besides the rule's own."""
@@ -58,10 +58,8 @@ def record_frozen(env) -> list[dict[str, torch.Tensor]]:
     cfg, calls = curriculum.cfg, []
 
     def update(mask, base_xy, command_xy, fell):
-        displacement, commanded = base_xy - curriculum.start_xy, curriculum.commanded_xy
-        up, down = commanded_distance_moves(displacement, commanded, fell, curriculum.tile_size, cfg.min_distance,
-                                            cfg.up_fraction, cfg.down_fraction)
-        walked, length = commanded_progress(displacement, commanded)
+        up, down = curriculum.moves(base_xy, command_xy, fell)
+        walked, length = commanded_progress(base_xy - curriculum.start_xy, curriculum.commanded_xy)
         ids = mask.nonzero()[:, 0]
         calls.append({"env_ids": ids, "up": up[ids], "down": down[ids], "fell": fell[ids], "walked": walked[ids],
                       "commanded": length[ids]})

@@ -155,6 +155,15 @@ def test_terrain_curriculum_moves_robots_by_their_commanded_distance(env):
     # The new episodes start where they spawned, with nothing commanded yet; the others keep theirs.
     torch.testing.assert_close(curriculum.start_xy[mask], env.sim.qpos[mask, 0:2])
     assert (curriculum.commanded_xy[mask] == 0).all() and (curriculum.commanded_xy[7] != 0).any()
+    # curriculum.terrain.fall_moves_down off: case 3's fall after 0.79 of its commanded distance keeps its level
+    cfg.fall_moves_down = False
+    curriculum.levels[3] = 1
+    env.sim.qpos[3, 0:2] = curriculum.start_xy[3] + torch.tensor([1.9, 0.0])
+    curriculum.commanded_xy[3] = torch.tensor([2.4, 0.0])
+    env.time_out_buf[3] = False
+    env._reset(torch.arange(N) == 3)
+    cfg.fall_moves_down = True
+    assert curriculum.levels[3] == 1
     env.time_out_buf[:] = False
     env.reset()
 

@@ -410,6 +410,8 @@ def test_curriculum_helpers(terrain):
     up, down = commanded_distance_moves(displacement, commanded, fell, 8.0, 2.0, 0.8, 0.5)
     assert up.tolist() == [True, False, False, False, True, False, False]
     assert down.tolist() == [False, False, True, True, False, False, False]
+    up_no_fall, down = commanded_distance_moves(displacement, commanded, fell, 8.0, 2.0, 0.8, 0.5, fall_moves_down=False)
+    assert torch.equal(up_no_fall, up) and down.tolist() == [False, False, True, False, False, False, False]
 
     new = update_levels(torch.tensor([0, 0, 2, 3]), torch.tensor([0, 0, 1, 1]).bool(),
                         torch.tensor([1, 0, 0, 0]).bool(), 4, generator=g)

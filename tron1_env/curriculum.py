@@ -59,6 +59,9 @@ class TerrainCurriculumCfg:
     and 19); the fixed-level evaluation counts half the commanded distance a success."""
     down_fraction: float = 0.5
     """commanded_distance: an episode that walks less than this share of it moves down."""
+    fall_moves_down: bool = True
+    """commanded_distance: a fall moves the robot down whatever it walked; off, a fall counts only by the distance
+    walked (down below ``down_fraction``, else it stays), as in legged_gym's rule."""
 
     def __post_init__(self) -> None:
         if self.rule not in ("commanded_distance", "legged_gym"):
@@ -192,17 +195,21 @@ class TerrainCurriculum:
         ``fell`` [N] whether the episode ended in a fall. A non-finite position (a blown-up env) moves neither way."""
         if not self.cfg.enabled:
             return
+        up, down = self.moves(base_xy, command_xy, fell)
+        levels = update_levels(self.levels, up & mask, down & mask, self.num_levels, self.generator)
+        self.levels.copy_(levels)
+
+    def moves(self, base_xy: torch.Tensor, command_xy: torch.Tensor, fell: torch.Tensor):
+        """``([N] up, [N] down)``: what the rule says of every env if its episode ended now (arguments as
+        :meth:`update`)."""
         cfg = self.cfg
         if cfg.rule == "legged_gym":
             distance = (base_xy - self.env_origins()[:, :2]).norm(dim=1)
-            up, down = curriculum_moves(distance, command_xy.norm(dim=1), self.episode_length_s, self.tile_size)
-        else:
-            up, down = commanded_distance_moves(
-                base_xy - self.start_xy, self.commanded_xy, fell, self.tile_size, cfg.min_distance,
-                cfg.up_fraction, cfg.down_fraction,
-            )
-        levels = update_levels(self.levels, up & mask, down & mask, self.num_levels, self.generator)
-        self.levels.copy_(levels)
+            return curriculum_moves(distance, command_xy.norm(dim=1), self.episode_length_s, self.tile_size)
+        return commanded_distance_moves(
+            base_xy - self.start_xy, self.commanded_xy, fell, self.tile_size, cfg.min_distance,
+            cfg.up_fraction, cfg.down_fraction, cfg.fall_moves_down,
+        )
 
     def state_dict(self) -> dict[str, torch.Tensor | list[str]]:
         """What a resumed run needs to continue the curriculum: every env's tile (CPU tensors) and the terrain type

@@ -570,6 +570,7 @@ def commanded_distance_moves(
     min_distance: float = 2.0,
     up_fraction: float = 0.6,
     down_fraction: float = 0.5,
+    fall_moves_down: bool = True,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """The rule measured against the episode's own commands, at the end of an episode.
 
@@ -577,8 +578,8 @@ def commanded_distance_moves(
     a perfect tracker would have ended, the commanded body velocity integrated in the world frame with the robot's
     own heading (``sum of R(yaw_t) v_cmd_t dt``); ``fell`` [N] marks episodes that ended in a fall. The progress is
     the displacement along the commanded one. Up: progress past the tile edge (legged_gym's rule), or a time-out
-    after at least ``min_distance`` commanded with at least ``up_fraction`` of it walked. Down: a fall, or less than
-    ``down_fraction`` of at least ``min_distance`` commanded walked. Otherwise the robot stays: episodes that asked
+    after at least ``min_distance`` commanded with at least ``up_fraction`` of it walked. Down: a fall (unless
+    ``fall_moves_down`` is off), or less than ``down_fraction`` of at least ``min_distance`` commanded walked. Otherwise the robot stays: episodes that asked
     for less than ``min_distance`` (standing, turning on the spot) say nothing about the terrain.
     Non-finite inputs (a blown-up env) move neither way.
     """
@@ -586,7 +587,7 @@ def commanded_distance_moves(
     finite = torch.isfinite(progress)
     judged = expected >= min_distance
     up = finite & ((progress > tile_size / 2) | (~fell & judged & (progress >= up_fraction * expected)))
-    down = finite & ~up & (fell | (judged & (progress < down_fraction * expected)))
+    down = finite & ~up & ((fell & fall_moves_down) | (judged & (progress < down_fraction * expected)))
     return up, down
 
 
