@@ -46,6 +46,7 @@ def mujoco_c_substeps(sim: Simulation) -> None:
     for name, values in (("qpos", qpos), ("qvel", qvel), ("qacc_warmstart", warm)):
         getattr(d, name).assign(values)
     mjw.forward(sim.model, d)
+    sim.update_ground_touch()
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -83,7 +83,7 @@ def test_touch_matches_mujoco_c_collisions(rough_probes):
     qpos = random_low_poses(env, torch.Generator().manual_seed(0))
     env.sim.qpos.copy_(qpos)
     env.sim.kinematics()
-    env.sim._ground_touch(env.sim.model, env.sim.data)
+    env.sim.update_ground_touch()
     probes = env.sim.ground_touch.numpy() > 0
     reference, depth = mujoco_c_touch(env.sim.mjm, geoms, qpos.double().numpy())
     assert 0.2 < reference.mean() < 0.8, "the poses should be a mix of touching and clear"

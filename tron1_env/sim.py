@@ -227,6 +227,13 @@ class Simulation:
                 return "eager"
         return "graph"
 
+    def update_ground_touch(self) -> None:
+        """Test the ``touch_geoms`` against the ground on the current geom poses (:attr:`ground_touch`); a
+        :meth:`step` does it itself."""
+        if self._ground_touch is not None:
+            with self._on_warp():
+                self._ground_touch(self.model, self.data)
+
     def physics_overflow(self) -> torch.Tensor:
         """[N] bool: worlds whose contact or constraint buffers overflowed since their last reset."""
         return (self.overflow & PHYSICS_OVERFLOWS) != 0
