@@ -25,8 +25,8 @@ import mujoco
 import numpy as np
 import warp as wp
 
-from tron1_env.utils.config import ConfigError
 from tron1_env.sphere_hfield import cell_corners, cells_within, point_triangle
+from tron1_env.utils.config import ConfigError
 
 BOX_PROBE_SPACING = 0.05
 """Largest gap between a box's probe points (m): a ground edge can reach that far into a face between them."""
