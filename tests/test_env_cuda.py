@@ -167,3 +167,25 @@ def test_captured_step_matches_eager(task, resets, compiled):
     assert checked.graphed.captured, "no CUDA graph was captured (a warning says why)"
     assert checked.compared == 40 - checked.graphed.eager_calls
     assert int(env.episode_length_buf.min()) < 30, "no env was reset: the reset path was not exercised"
+
+
+def test_ground_touch_probes_on_cuda():
+    """``termination.body_contact: probes`` on CUDA: the probes agree with MuJoCo C's collisions of random low poses
+    (as the CPU test), and inside the captured step they end episodes."""
+    from test_ground_touch import mujoco_c_touch, random_low_poses
+
+    env = tron1_env.make("tron1_rough", num_envs=96, device="cuda", seed=1, **{"termination.body_contact": "probes"})
+    qpos = random_low_poses(env, torch.Generator().manual_seed(0)).cuda()
+    env.sim.qpos.copy_(qpos)
+    env.sim.kinematics()
+    env.sim.update_ground_touch()
+    probes = env.sim.ground_touch.cpu().numpy() > 0
+    reference, _ = mujoco_c_touch(env.sim.mjm, env._termination_geoms(env.sim.mjm), qpos.double().cpu().numpy())
+    assert (probes == reference).mean() >= 0.95
+    env.reset()
+    touched = 0
+    with torch.inference_mode():
+        for _ in range(40):
+            env.step(3.0 * torch.randn(96, 8, device="cuda"))
+            touched += int((env.sim.ground_touch > 0).sum())
+    assert env.sim._graph is not None and touched > 0

@@ -43,13 +43,13 @@ def test_probe_spheres_cover_capsules_and_box_faces():
 
 
 def random_low_poses(env, generator: torch.Generator) -> torch.Tensor:
-    """``qpos`` [N, nq]: each env's spawn point, the base 0.3-0.9 m above the ground under it, tilted up to 0.6 rad
+    """``qpos`` [N, nq] (CPU): each env's spawn point, the base 0.3-0.9 m above the ground under it, tilted up to 0.6 rad
     about a random horizontal axis, joints at the default pose +-0.6 rad: many knees, thighs and bases in the ground,
     many clear of it."""
     n = env.num_envs
     u = lambda *shape: torch.rand(*shape, generator=generator)  # noqa: E731
-    qpos = env.sim.qpos.clone()
-    qpos[:, 2] = env.ground.sample(qpos[:, :2]) + 0.3 + 0.6 * u(n)
+    qpos = env.sim.qpos.cpu().clone()  # on the CPU whatever the env's device
+    qpos[:, 2] = env.ground.sample(qpos[:, :2].to(env.device)).cpu() + 0.3 + 0.6 * u(n)
     yaw, tilt, axis = 2 * math.pi * u(n), 0.6 * u(n), 2 * math.pi * u(n)
     half = torch.stack([torch.cos(yaw / 2), torch.zeros(n), torch.zeros(n), torch.sin(yaw / 2)], dim=1)
     tilt_q = torch.stack([torch.cos(tilt / 2), torch.sin(tilt / 2) * torch.cos(axis),
@@ -58,7 +58,7 @@ def random_low_poses(env, generator: torch.Generator) -> torch.Tensor:
     w2, v2 = half[:, :1], half[:, 1:]
     qpos[:, 3:7] = torch.cat([w1 * w2 - (v1 * v2).sum(1, keepdim=True),
                               w1 * v2 + w2 * v1 + torch.cross(v1, v2, dim=1)], dim=1)
-    qpos[:, env.qpos_ids] = env.default_joint_pos + 0.6 * (2 * u(n, len(env.qpos_ids)) - 1)
+    qpos[:, env.qpos_ids.cpu()] = env.default_joint_pos.cpu() + 0.6 * (2 * u(n, len(env.qpos_ids)) - 1)
     return qpos
 
 
