@@ -12,6 +12,8 @@ with nothing, and one kernel at the end of each policy step, in the physics grap
 - a probe touches a heightfield when its centre is closer than its radius to the heightfield's surface triangles
   (:func:`~tron1_env.sphere_hfield.point_triangle`, the analytic collider's distance), and a plane or a box (the
   terrain's flat border pieces) when its centre is closer than its radius to it or inside it;
+- one thread per world and geom skips every ground geom that its probes cannot reach (a sphere around the geom's
+  centre: most of the map's tiles), then tests its probes against the rest;
 - ``touch[world]`` is 1 where any probe of the world touches: what the contact sensors' "found" says, on the same
   poses (the last substep's, before its integration), with no contact forces in the step where the touch begins
   (the episode ends there).
@@ -89,7 +91,9 @@ def _box_clearance(p: wp.vec3, radius: float, half: wp.vec3) -> float:
 
 @wp.kernel
 def _ground_touch(
-    probe_geom: wp.array(dtype=int),
+    geoms: wp.array(dtype=int),
+    geom_reach: wp.array(dtype=float),
+    first_probe: wp.array(dtype=int),
     probe_centre: wp.array(dtype=wp.vec3),
     probe_radius: wp.array(dtype=float),
     grounds: wp.array(dtype=int),
@@ -105,26 +109,44 @@ def _ground_touch(
     geom_xmat: wp.array2d(dtype=wp.mat33),
     touch: wp.array(dtype=int),
 ):
-    world, k = wp.tid()
-    geom = probe_geom[k]
-    centre = geom_xpos[world, geom] + geom_xmat[world, geom] @ probe_centre[k]
-    radius = probe_radius[k]
+    world, j = wp.tid()  # one thread per world and watched geom: its probes lie within geom_reach of its centre
+    geom = geoms[j]
+    geom_pos = geom_xpos[world, geom]
+    geom_mat = geom_xmat[world, geom]
+    reach = geom_reach[j]
     for i in range(grounds.shape[0]):
         ground = grounds[i]
-        mat = geom_xmat[world, ground]
-        p = wp.transpose(mat) @ (centre - geom_xpos[world, ground])
-        clearance = float(1.0e10)
+        ground_pos = geom_xpos[world, ground]
+        ground_mat = geom_xmat[world, ground]
+        q = wp.transpose(ground_mat) @ (geom_pos - ground_pos)
         kind = geom_type[ground]
-        if kind == _PLANE:
-            clearance = p[2] - radius
-        elif kind == _BOX:
-            clearance = _box_clearance(p, radius, geom_size[world % geom_size.shape[0], ground])
-        else:
-            dataid = geom_dataid[world % geom_dataid.shape[0], ground]
-            clearance = _hfield_clearance(p, radius, hfield_size[dataid], hfield_nrow[dataid], hfield_ncol[dataid],
-                                          hfield_adr[dataid], hfield_data)
-        if clearance < 0.0:
-            touch[world] = 1
+        half = geom_size[world % geom_size.shape[0], ground]
+        size = wp.vec4(0.0)
+        if kind == _HFIELD:
+            size = hfield_size[geom_dataid[world % geom_dataid.shape[0], ground]]
+        # Skip a ground that no probe can reach (most of the map's tiles).
+        if kind == _PLANE and q[2] - reach >= 0.0:
+            continue
+        if kind == _BOX and _box_clearance(q, reach, half) >= 0.0:
+            continue
+        if kind == _HFIELD and (wp.abs(q[0]) > size[0] + reach or wp.abs(q[1]) > size[1] + reach
+                                or q[2] - reach > size[2]):
+            continue
+        for k in range(first_probe[j], first_probe[j + 1]):
+            radius = probe_radius[k]
+            p = wp.transpose(ground_mat) @ (geom_pos + geom_mat @ probe_centre[k] - ground_pos)
+            clearance = float(1.0e10)
+            if kind == _PLANE:
+                clearance = p[2] - radius
+            elif kind == _BOX:
+                clearance = _box_clearance(p, radius, half)
+            else:
+                dataid = geom_dataid[world % geom_dataid.shape[0], ground]
+                clearance = _hfield_clearance(p, radius, size, hfield_nrow[dataid], hfield_ncol[dataid],
+                                              hfield_adr[dataid], hfield_data)
+            if clearance < 0.0:
+                touch[world] = 1
+                return
 
 
 class GroundTouch:
@@ -137,8 +159,9 @@ class GroundTouch:
                 raise ConfigError(f"termination.body_contact 'probes': the ground geom #{g} is a "
                                   f"{mujoco.mjtGeom(int(mjm.geom_type[g])).name}, not a heightfield, plane or box.")
         spheres = [probe_spheres(mjm, g) for g in geoms]
-        self.num_probes = sum(len(r) for _, r in spheres)
-        self.geom = wp.array(np.concatenate([np.full(len(r), g) for g, (_, r) in zip(geoms, spheres)]), dtype=int)
+        self.geoms = wp.array(geoms, dtype=int)
+        self.reach = wp.array([float((np.linalg.norm(c, axis=1) + r).max()) for c, r in spheres], dtype=float)
+        self.first_probe = wp.array(np.cumsum([0] + [len(r) for _, r in spheres]), dtype=int)
         self.centre = wp.array(np.concatenate([c for c, _ in spheres]).astype(np.float32), dtype=wp.vec3)
         self.radius = wp.array(np.concatenate([r for _, r in spheres]).astype(np.float32), dtype=float)
         self.grounds = wp.array(grounds, dtype=int)
@@ -148,8 +171,9 @@ class GroundTouch:
         self.touch.zero_()
         wp.launch(
             _ground_touch,
-            dim=(d.nworld, self.num_probes),
-            inputs=[self.geom, self.centre, self.radius, self.grounds, m.geom_type, m.geom_dataid, m.geom_size, m.hfield_size,
-                    m.hfield_nrow, m.hfield_ncol, m.hfield_adr, m.hfield_data, d.geom_xpos, d.geom_xmat],
+            dim=(d.nworld, self.geoms.shape[0]),
+            inputs=[self.geoms, self.reach, self.first_probe, self.centre, self.radius, self.grounds, m.geom_type,
+                    m.geom_dataid, m.geom_size, m.hfield_size, m.hfield_nrow, m.hfield_ncol, m.hfield_adr,
+                    m.hfield_data, d.geom_xpos, d.geom_xmat],
             outputs=[self.touch],
         )
