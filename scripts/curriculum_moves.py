@@ -55,7 +55,7 @@ def record_frozen(env) -> list[dict[str, torch.Tensor]]:
     if curriculum is None or curriculum.cfg.rule != "commanded_distance":
         raise ConfigError("curriculum_moves: needs the terrain curriculum with 'curriculum.terrain.rule: "
                           "commanded_distance'")
-    cfg, calls = curriculum.cfg, []
+    calls = []
 
     def update(mask, base_xy, command_xy, fell):
         up, down = curriculum.moves(base_xy, command_xy, fell)

@@ -51,10 +51,7 @@ def probe(env, policy, num_steps: int, level: int) -> dict:
 
     def check_and_record() -> None:  # the causes of this step's falls, read before the reset overwrites the state
         check()
-        if env.sim.ground_touch is not None:
-            contact = (env.sim.ground_touch > 0).unsqueeze(1)
-        else:
-            contact = env.sim.sensordata[:, env.termination_sensor_cols] > 0
+        contact = env._body_contacts()
         now = {name: contact[:, k] for k, name in enumerate(sensors)}
         now["tilt"] = -env.projected_gravity[:, 2] < math.cos(term.max_tilt)
         now["low"] = env.base_height < term.min_base_height

@@ -391,10 +391,7 @@ class LeggedRobot(VecEnv):
         """Falls (ground contact of the torso/legs, tilt, base too low, blow-ups: non-finite state or action, joint
         speed past ``termination.max_joint_vel``, physics overflow) and time-outs."""
         term = self.cfg.termination
-        if self.sim.ground_touch is not None:
-            torso_contact = self.sim.ground_touch > 0
-        else:
-            torso_contact = (self.sim.sensordata[:, self.termination_sensor_cols] > 0).any(dim=1)
+        torso_contact = self._body_contacts().any(dim=1)
         tilted = -self.projected_gravity[:, 2] < math.cos(term.max_tilt)
         too_low = self.base_height < term.min_base_height
         state = torch.cat([self.sim.qpos, self.sim.qvel], dim=1)
@@ -408,6 +405,14 @@ class LeggedRobot(VecEnv):
         ang_vel_error = (self.commands[:, 2] - self.base_ang_vel[:, 2]).abs()
         self.lin_vel_error = torch.where(self.blowup_buf, torch.zeros_like(lin_vel_error), lin_vel_error)
         self.ang_vel_error = torch.where(self.blowup_buf, torch.zeros_like(ang_vel_error), ang_vel_error)
+
+    def _body_contacts(self) -> torch.Tensor:
+        """[N, S] bool: ground contacts of the bodies that end an episode, one column per
+        ``robot.termination_contact_sensors`` entry, or a single column with ``termination.body_contact: probes``
+        (they tell a touch, not whose)."""
+        if self.sim.ground_touch is not None:
+            return (self.sim.ground_touch > 0).unsqueeze(1)
+        return self.sim.sensordata[:, self.termination_sensor_cols] > 0
 
     def _compute_rewards(self) -> torch.Tensor:
         """Sum of ``weight * dt * term`` [N]; blown-up envs get 0 (their state is meaningless), also in the

@@ -579,8 +579,9 @@ def commanded_distance_moves(
     own heading (``sum of R(yaw_t) v_cmd_t dt``); ``fell`` [N] marks episodes that ended in a fall. The progress is
     the displacement along the commanded one. Up: progress past the tile edge (legged_gym's rule), or a time-out
     after at least ``min_distance`` commanded with at least ``up_fraction`` of it walked. Down: a fall (unless
-    ``fall_moves_down`` is off), or less than ``down_fraction`` of at least ``min_distance`` commanded walked. Otherwise the robot stays: episodes that asked
-    for less than ``min_distance`` (standing, turning on the spot) say nothing about the terrain.
+    ``fall_moves_down`` is off), or less than ``down_fraction`` of at least ``min_distance`` commanded walked.
+    Otherwise the robot stays: episodes that asked for less than ``min_distance`` (standing, turning on the spot) say
+    nothing about the terrain.
     Non-finite inputs (a blown-up env) move neither way.
     """
     progress, expected = commanded_progress(displacement, commanded)
