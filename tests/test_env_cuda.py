@@ -110,6 +110,20 @@ class EagerCheckedGraph:
             else:
                 setattr(container, name, tensor)
 
+    def assert_same(self, graph: dict, eager: dict) -> None:
+        """Every tensor of ``graph`` close to ``eager``'s; the failure names each one that is not (all of them, so
+        that one run on a GPU tells the whole story), with its worst elements, graph against eager."""
+        mismatches = []
+        for k, value in eager.items():
+            try:
+                torch.testing.assert_close(graph[k], value, atol=1e-6, rtol=self.rtol, equal_nan=True)
+            except AssertionError as error:
+                g, e = graph[k].double().flatten(), value.double().flatten()
+                worst = (g - e).abs().nan_to_num(float("inf")).topk(min(4, g.numel())).indices
+                pairs = ", ".join(f"[{i}] {g[i].item():.7g} vs {e[i].item():.7g}" for i in worst.tolist())
+                mismatches.append(f"{k} at replay {self.compared}: {error}\n    worst, graph vs eager: {pairs}")
+        assert not mismatches, "\n".join(mismatches)
+
     def __call__(self):
         env = self.env
         before = self.tensors()
@@ -127,12 +141,10 @@ class EagerCheckedGraph:
         env.generator.set_state(rng)
         out_eager = leaves(self.eager())
         assert out_graph.keys() == out_eager.keys()
-        for k, value in out_eager.items():
-            torch.testing.assert_close(out_graph[k], value, atol=1e-6, rtol=self.rtol, equal_nan=True, msg=k)
+        self.assert_same(out_graph, out_eager)
         eager = self.tensors()
         assert graph_values.keys() == eager.keys()
-        for k, value in eager.items():
-            torch.testing.assert_close(graph_values[k], value, atol=1e-6, rtol=self.rtol, equal_nan=True, msg=str(k))
+        self.assert_same(graph_values, eager)
         for k, ref in graph_refs.items():  # the env reads the graph's tensors again, holding these values
             if not torch.equal(ref, graph_values[k]):
                 ref.copy_(graph_values[k])

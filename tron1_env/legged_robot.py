@@ -380,8 +380,8 @@ class LeggedRobot(VecEnv):
         self.feet_force = sensors[..., 1:4]
         self.feet_force_z = self.feet_force[..., 2].abs()
         self.contacts = self.feet_force_z > self.cfg.rewards.contact_force_threshold
-        contact_filtered = self.contacts | self.last_contacts
-        self.first_contact = (self.feet_air_time > 0.0) & contact_filtered
+        self.feet_touching = self.contacts | self.last_contacts  # [N, 2] this step or the last: one-step flicker filtered
+        self.first_contact = (self.feet_air_time > 0.0) & self.feet_touching
         self.feet_air_time += self.dt
 
         self.feet_phase = (self.gait_phase.unsqueeze(1) + self.gait_offsets) % 1.0  # [N, 2]
@@ -429,7 +429,9 @@ class LeggedRobot(VecEnv):
         return torch.where(torch.isfinite(total), total, torch.zeros_like(total))
 
     def _end_of_step_bookkeeping(self) -> None:
-        self.feet_air_time *= ~(self.contacts | self.last_contacts)
+        # _update_state's mask, not a second read of last_contacts beside its copy below: compiled for CUDA, that
+        # version's feet_air_time differed from the eager code's (docs/benchmarks.md, nineteenth session).
+        self.feet_air_time *= ~self.feet_touching
         self.last_contacts.copy_(self.contacts)
         # One write for both: with sim.compile_torch, `last_last.copy_(last); last.copy_(actions)` would put the new
         # a_{t-1} into a_{t-2} (inductor drops the copy of an input mutated later: pytorch/pytorch#198131).
