@@ -236,11 +236,12 @@ class TerminationCfg:
     """Episode ends as a fall when the base is lower than this above the terrain (m)."""
     max_joint_vel: float = 100.0
     """Any joint faster than this (rad/s), or a non-finite state, counts as a blow-up: reset and counted."""
-    body_contact: Literal["sensors", "probes"] = "sensors"
-    """How a ground contact of the geoms of ``robot.termination_contact_sensors``' bodies is found: ``sensors``, those
-    MuJoCo contact sensors (the geoms collide with the ground); ``probes``, the geoms collide with nothing and probe
-    spheres test them against the ground once per step (:mod:`tron1_env.ground_touch`: the same falls without
-    MuJoCo Warp's capsule and box heightfield collisions)."""
+    body_contact: Literal["sensors", "probes"] = "probes"
+    """How a ground contact of the geoms of ``robot.termination_contact_sensors``' bodies is found: ``probes`` (the
+    default), the geoms collide with nothing and probe spheres test them against the ground once per step
+    (:mod:`tron1_env.ground_touch`: the same falls without MuJoCo Warp's capsule and box heightfield collisions, 0.32
+    ms of an H100's 8.85 ms rough step); ``sensors``, those MuJoCo contact sensors (the geoms collide with the ground;
+    they tell which body touched, e.g. for ``scripts/rough_probe.py``'s causes)."""
 
 
 @dataclass
