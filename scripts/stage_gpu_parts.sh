@@ -9,7 +9,7 @@
 # .whl/q1 .. .whl/qN: a transfer carries the working tree too and holds 64 MiB in all, so the warp wheel is cut into
 # as many pieces as leave room for the tree (N-1 parts; three while the tree is under ~16 MB). The last part holds
 # the other wheels, the warp checksum (the install runs with it) and warpcache*.tgz, the sm_90 binaries of both
-# tasks, of tron1_rough with MuJoCo Warp's collider and of both with termination.body_contact: probes
+# tasks, of tron1_rough with MuJoCo Warp's collider and of both with termination.body_contact: sensors
 # (scripts/cuda_kernel_cache.py). Each part's stage.sh is
 # scripts/device_stage.sh. On the GPU machine, one call each, back to back (a machine waits only ~30 s between calls):
 #   run(carry=[".whl/q1"], "bash .whl/q1/stage.sh"), then q2, ..., then
@@ -40,9 +40,10 @@ if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
   # tron1_rough with MuJoCo Warp's own sphere-heightfield collider (checkpoints trained before the analytic default)
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" python scripts/cuda_kernel_cache.py \
     --tasks tron1_rough --set env.sim.sphere_hfield_collider=mujoco_warp --tar "$last/warpcache_mujoco_warp.tgz"
-  # both tasks with the fall-detecting geoms as probes (termination.body_contact: probes), for its step timing
+  # both tasks with the fall-detecting geoms colliding (termination.body_contact: sensors, the default until the
+  # nineteenth session): MuJoCo Warp's capsule and box heightfield kernels
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" python scripts/cuda_kernel_cache.py \
-    --set env.termination.body_contact=probes --tar "$last/warpcache_probes.tgz"
+    --set env.termination.body_contact=sensors --tar "$last/warpcache_sensors.tgz"
 fi
 for part in .whl/q*; do
   size=$(du -cb "$part" | tail -1 | cut -f1)
