@@ -13,6 +13,7 @@ import torch
 import tron1_env
 from tron1_env.ground_touch import BOX_PROBE_SPACING, probe_spheres
 from tron1_env.utils.config import ConfigError
+from tron1_env.utils.math import quat_from_yaw
 
 NUM_POSES = 96
 
@@ -51,7 +52,7 @@ def random_low_poses(env, generator: torch.Generator) -> torch.Tensor:
     qpos = env.sim.qpos.cpu().clone()  # on the CPU whatever the env's device
     qpos[:, 2] = env.ground.sample(qpos[:, :2].to(env.device)).cpu() + 0.3 + 0.6 * u(n)
     yaw, tilt, axis = 2 * math.pi * u(n), 0.6 * u(n), 2 * math.pi * u(n)
-    half = torch.stack([torch.cos(yaw / 2), torch.zeros(n), torch.zeros(n), torch.sin(yaw / 2)], dim=1)
+    half = quat_from_yaw(yaw)
     tilt_q = torch.stack([torch.cos(tilt / 2), torch.sin(tilt / 2) * torch.cos(axis),
                           torch.sin(tilt / 2) * torch.sin(axis), torch.zeros(n)], dim=1)
     w1, v1 = tilt_q[:, :1], tilt_q[:, 1:]

@@ -121,9 +121,10 @@ def _ground_touch(
         q = wp.transpose(ground_mat) @ (geom_pos - ground_pos)
         kind = geom_type[ground]
         half = geom_size[world % geom_size.shape[0], ground]
+        dataid = geom_dataid[world % geom_dataid.shape[0], ground]
         size = wp.vec4(0.0)
         if kind == _HFIELD:
-            size = hfield_size[geom_dataid[world % geom_dataid.shape[0], ground]]
+            size = hfield_size[dataid]
         # Skip a ground that no probe can reach (most of the map's tiles).
         if kind == _PLANE and q[2] - reach >= 0.0:
             continue
@@ -141,7 +142,6 @@ def _ground_touch(
             elif kind == _BOX:
                 clearance = _box_clearance(p, radius, half)
             else:
-                dataid = geom_dataid[world % geom_dataid.shape[0], ground]
                 clearance = _hfield_clearance(p, radius, size, hfield_nrow[dataid], hfield_ncol[dataid],
                                               hfield_adr[dataid], hfield_data)
             if clearance < 0.0:
