@@ -330,9 +330,13 @@ def test_action_history_holds_the_last_two_actions(env):
 def test_compiled_step_matches_eager(task):
     """``sim.compile_torch``: the same rewards, terminations, observations and episode log (with the curricula's on
     tron1_rough) as the eager code, step by step through random actions, falls and resets (inductor reorders float
-    sums: rewards agree to rounding)."""
+    sums: rewards agree to rounding). And the compiled step keeps the env's state in the tensors it had, as the
+    eager one does: a buffer that the compiled code rebinds to a new tensor (dynamo did so for ``self.x += y``) is
+    still right on the CPU, but a CUDA graph keeps reading the old tensor, which the resets no longer update."""
     eager, compiled = (tron1_env.make(task, num_envs=8, device="cpu", seed=3, **{"sim.compile_torch": flag})
                        for flag in (False, True))
+    tensors_before = [{name: value for name, value in vars(env).items() if isinstance(value, torch.Tensor)}
+                      for env in (eager, compiled)]
     generator = torch.Generator().manual_seed(0)
     dones_seen = 0
     for _ in range(40):
@@ -347,3 +351,6 @@ def test_compiled_step_matches_eager(task):
         torch.testing.assert_close(compiled.action_history, eager.action_history)
         dones_seen += int(done_e.sum())
     assert dones_seen > 0  # the comparison went through resets
+    rebound_eager, rebound_compiled = ({name for name, value in before.items() if getattr(env, name) is not value}
+                                       for env, before in zip((eager, compiled), tensors_before))
+    assert rebound_compiled == rebound_eager

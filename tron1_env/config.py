@@ -101,8 +101,11 @@ class SimCfg:
     compile_torch: bool = False
     """Compile ``LeggedRobot._post_physics`` (state, terminations, rewards: ~300 aten ops per step) with
     ``torch.compile``: inductor fuses them into one kernel on the CPU and a few on CUDA, which the CUDA graph of the
-    step then captures. Compiling takes ~15 s at start. Off by default until it is measured on a GPU
-    (docs/benchmarks.md); ``tests/test_env.py`` checks it against the eager code on the CPU."""
+    step then captures. Compiling takes ~15 s at start. On an H200 (2026-12-24) it took the step at 4096 envs from
+    8.09 to 7.65 ms (tron1_rough) and from 4.60 to 4.36 ms (tron1_flat). Off by default until its CUDA test
+    (``tests/test_env_cuda.py``) passes: until the twentieth session the compiled step bound ``feet_air_time`` to a
+    new tensor, which the captured graph did not read (docs/benchmarks.md). ``tests/test_env.py`` checks it against
+    the eager code on the CPU."""
 
 
 @dataclass

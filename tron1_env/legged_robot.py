@@ -382,7 +382,7 @@ class LeggedRobot(VecEnv):
         self.contacts = self.feet_force_z > self.cfg.rewards.contact_force_threshold
         self.feet_touching = self.contacts | self.last_contacts  # [N, 2] this step or the last: one-step flicker filtered
         self.first_contact = (self.feet_air_time > 0.0) & self.feet_touching
-        self.feet_air_time += self.dt
+        self.feet_air_time.add_(self.dt)
 
         self.feet_phase = (self.gait_phase.unsqueeze(1) + self.gait_offsets) % 1.0  # [N, 2]
         self.stance = self.feet_phase < self.cfg.gait.stance_ratio
@@ -421,7 +421,7 @@ class LeggedRobot(VecEnv):
             return torch.zeros(self.num_envs, device=self.device)
         terms = torch.stack([f() * self.reward_scales[name] for name, f in self.reward_functions.items()], dim=1)
         terms = torch.where(self.blowup_buf.unsqueeze(1) | ~torch.isfinite(terms), torch.zeros_like(terms), terms)
-        self.episode_sum_table += terms
+        self.episode_sum_table.add_(terms)
         total = terms.sum(dim=1)
         if self.cfg.rewards.only_positive_rewards:
             total.clamp_(min=0.0)
@@ -429,9 +429,7 @@ class LeggedRobot(VecEnv):
         return torch.where(torch.isfinite(total), total, torch.zeros_like(total))
 
     def _end_of_step_bookkeeping(self) -> None:
-        # _update_state's mask, not a second read of last_contacts beside its copy below: compiled for CUDA, that
-        # version's feet_air_time differed from the eager code's (docs/benchmarks.md, nineteenth session).
-        self.feet_air_time *= ~self.feet_touching
+        self.feet_air_time.mul_(~self.feet_touching)
         self.last_contacts.copy_(self.contacts)
         # One write for both: with sim.compile_torch, `last_last.copy_(last); last.copy_(actions)` would put the new
         # a_{t-1} into a_{t-2} (inductor drops the copy of an input mutated later: pytorch/pytorch#198131).

@@ -14,7 +14,9 @@ class GraphedCall:
 
     The contract of a captured function (the usual one of CUDA graphs):
     - it reads and writes the same tensors at every call: state it reads that other code changes must be
-      changed in place (``copy_``, ``+=``), never by assigning a new tensor to the attribute;
+      changed in place (``copy_``, ``add_``), never by assigning a new tensor to the attribute. Under
+      ``torch.compile`` that includes ``self.x += y``: dynamo may bind ``self.x`` to a new tensor there (it did
+      for ``LeggedRobot``'s ``feet_air_time``), so compiled code calls the in-place methods;
     - it has no host synchronisation, no data-dependent shapes and no Python branches on values that change;
       random draws come from the default generator or from one of ``generators`` (registered with the graph, so
       that every replay draws new numbers);
