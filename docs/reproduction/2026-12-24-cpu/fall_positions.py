@@ -1,0 +1,45 @@
+"""A probe (docs/rough_curriculum.md, section 22), run from the repository root with PYTHONPATH=.:
+
+    python docs/reproduction/2026-12-24-cpu/fall_positions.py CHECKPOINT ENVS_PER_CELL
+
+Where on a stairs tile the first episode's fall happens (Chebyshev distance of the base from the
+tile centre -> riser index), for the bar's evaluation setup (randomization, pushes, noise, 20 s at 0.5 m/s)."""
+import sys, torch, collections
+from barlowwalk.loading import load_policy
+from barlowwalk.terrain_eval import assign_cells, eval_overrides
+ckpt, per_cell = sys.argv[1], int(sys.argv[2])
+types, levels = ["stairs_up", "stairs_down"], [4, 6]
+n = per_cell * len(types) * len(levels)
+loaded = load_policy(ckpt, "cpu", n, overrides=eval_overrides(0.5), seed=0)
+env, policy = loaded.env, loaded.policy
+cells = assign_cells(env.terrain, types, levels, n, env.device)
+env.place_on_tiles(cells.levels, cells.cols)
+centre = env.terrain.origins_tensor()[cells.levels, cells.cols][:, :2]
+alive = torch.ones(n, dtype=torch.bool); fall_d = torch.full((n,), float("nan")); fall_t = torch.full((n,), float("nan"))
+max_d = torch.zeros(n)
+start = env.base_pos[:, :2].clone()
+disp = torch.zeros(n)
+obs = env.get_observations()
+with torch.inference_mode():
+    for t in range(int(20 / env.dt)):
+        obs, _, dones, extras = env.step(policy(obs))
+        # base position before the reset: the env resets inside step, so track the last pre-step distance
+        d_now = (env.base_pos[:, :2] - centre).abs().amax(dim=1)
+        fell = dones & alive & ~extras["time_outs"]
+        fall_d = torch.where(fell, d_prev, fall_d) if t else fall_d
+        fall_t = torch.where(fell, torch.tensor(t * env.dt), fall_t)
+        alive &= ~dones
+        max_d = torch.where(alive, torch.maximum(max_d, d_now), max_d)
+        disp = torch.where(alive, (env.base_pos[:, :2] - start).norm(dim=1), disp)
+        d_prev = d_now
+plat, tread = env.cfg.terrain.platform_size / 2, env.cfg.terrain.stair_tread
+print(f"iteration {loaded.iteration}, {per_cell} envs per cell; riser k is crossed at distance {plat} + k * {tread} m")
+for c, (tt, lv) in enumerate(cells.cells):
+    m = cells.cell_ids == c
+    fd = fall_d[m]; fd = fd[~fd.isnan()]
+    risers = ((fd - plat) / tread).floor().clamp(min=-1).long()
+    hist = collections.Counter(risers.tolist())
+    print(f"{tt} L{lv}: falls {len(fd)}/{int(m.sum())}, fall time median {fall_t[m].nanmedian():.1f} s; "
+          f"by riser (-1 = platform): {dict(sorted(hist.items()))}; survivors' max distance median "
+          f"{max_d[m & fall_t.isnan()].median():.2f} m; survivors {int((m & fall_t.isnan()).sum())}, of them >= 5 m from the start "
+          f"{int((m & fall_t.isnan() & (disp >= 5.0)).sum())}")
