@@ -1,6 +1,9 @@
 """A probe (docs/rough_curriculum.md, section 22), run from the repository root with PYTHONPATH=.:
 
-    python docs/reproduction/2026-12-24-cpu/fall_positions.py CHECKPOINT ENVS_PER_CELL
+    python docs/reproduction/2026-12-24-cpu/fall_positions.py CHECKPOINT ENVS_PER_CELL [HEADING_GAIN]
+
+With HEADING_GAIN k > 0 the yaw-rate command of every step is k times the heading error against the heading at the
+start (clipped to +-1 rad/s, training's range) instead of 0: a diagnostic of the yaw drift, not the bar's protocol.
 
 Where on a stairs tile the first episode's fall happens (Chebyshev distance of the base from the
 tile centre -> riser index), for the bar's evaluation setup (randomization, pushes, noise, 20 s at 0.5 m/s)."""
@@ -8,6 +11,8 @@ import sys, torch, collections
 from barlowwalk.loading import load_policy
 from barlowwalk.terrain_eval import assign_cells, eval_overrides
 ckpt, per_cell = sys.argv[1], int(sys.argv[2])
+gain = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
+from tron1_env.utils.math import quat_yaw
 types, levels = ["stairs_up", "stairs_down"], [4, 6]
 n = per_cell * len(types) * len(levels)
 loaded = load_policy(ckpt, "cpu", n, overrides=eval_overrides(0.5), seed=0)
@@ -19,10 +24,15 @@ alive = torch.ones(n, dtype=torch.bool); fall_d = torch.full((n,), float("nan"))
 max_d = torch.zeros(n)
 start = env.base_pos[:, :2].clone()
 disp = torch.zeros(n)
+heading = quat_yaw(env.base_quat).clone()
 obs = env.get_observations()
 with torch.inference_mode():
     for t in range(int(20 / env.dt)):
+        if gain > 0:
+            error = torch.remainder(heading - quat_yaw(env.base_quat) + torch.pi, 2 * torch.pi) - torch.pi
+            env.commands[:, 2] = (gain * error).clamp(-1.0, 1.0)
         obs, _, dones, extras = env.step(policy(obs))
+        heading = torch.where(dones, quat_yaw(env.base_quat), heading)
         # base position before the reset: the env resets inside step, so track the last pre-step distance
         d_now = (env.base_pos[:, :2] - centre).abs().amax(dim=1)
         fell = dones & alive & ~extras["time_outs"]
@@ -33,7 +43,7 @@ with torch.inference_mode():
         disp = torch.where(alive, (env.base_pos[:, :2] - start).norm(dim=1), disp)
         d_prev = d_now
 plat, tread = env.cfg.terrain.platform_size / 2, env.cfg.terrain.stair_tread
-print(f"iteration {loaded.iteration}, {per_cell} envs per cell; riser k is crossed at distance {plat} + k * {tread} m")
+print(f"iteration {loaded.iteration}, {per_cell} envs per cell, heading gain {gain}; riser k is crossed at distance {plat} + k * {tread} m")
 for c, (tt, lv) in enumerate(cells.cells):
     m = cells.cell_ids == c
     fd = fall_d[m]; fd = fd[~fd.isnan()]
