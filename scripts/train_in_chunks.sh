@@ -11,6 +11,9 @@
 # --init_from, e.g. the flat policy for tron1_rough); the later chunks resume it like any run.
 # COPY_TO=DIR (e.g. a GPU machine's $OUT): after the chunk, copy the newest run's latest model_<it>.pt, its
 # config.yaml and its TensorBoard events flat into DIR.
+# PACK_TO=FILE.tgz (one file, for a machine that returns only a few, e.g. $OUT/control.tgz): after the chunk, pack
+# the config.yaml and events of every run of the task under LOG_ROOT (the chunks' joined curves) and the newest
+# run's latest model_<it>.pt into FILE, paths relative to LOG_ROOT.
 set -euo pipefail
 if (( $# < 2 )); then
   echo "usage: $0 SECONDS LOG_ROOT [train.py options]" >&2
@@ -35,10 +38,19 @@ status=0
 timeout -s INT "$seconds" python train.py --log_root "$log_root" "${start[@]}" "$@" || status=$?
 # 124: the time limit ended the chunk (the last iteration was saved); 0: max_iterations reached.
 (( status == 0 || status == 124 )) || exit "$status"
-if [[ -n "${COPY_TO:-}" ]]; then
+if [[ -n "${COPY_TO:-}" || -n "${PACK_TO:-}" ]]; then
   last=$(python -c "import sys; from barlowwalk.run_dir import find_checkpoint, find_run
-print(find_checkpoint(find_run(sys.argv[1], sys.argv[2])))" "$log_root" "$task")
+print(find_checkpoint(find_run(sys.argv[1], sys.argv[2])).resolve())" "$log_root" "$task")
+fi
+if [[ -n "${COPY_TO:-}" ]]; then
   mkdir -p "$COPY_TO"
   cp "$last" "$(dirname "$last")"/config.yaml "$(dirname "$last")"/events.out.tfevents.* "$COPY_TO"/
   echo "Copied $last, its config and events to $COPY_TO"
+fi
+if [[ -n "${PACK_TO:-}" ]]; then
+  pack=$(realpath -m "$PACK_TO")
+  mkdir -p "$(dirname "$pack")"
+  (cd "$log_root" && tar czf "$pack" "$task"/*/config.yaml "$task"/*/events.out.tfevents.* \
+    "$(realpath --relative-to=. "$last")")
+  echo "Packed $last and the configs and events of every $task run under $log_root into $PACK_TO"
 fi

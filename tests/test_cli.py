@@ -14,6 +14,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tarfile
 from pathlib import Path
 
 import numpy as np
@@ -375,9 +376,9 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
 
     chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path), "--task", "tron1_flat",
              "--num_envs", "8", "--max_iterations", "1"]
-    copies = tmp_path / "out"
+    copies, pack = tmp_path / "out", tmp_path / "packed" / "arm.tgz"
     outputs = [subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900,
-                              env={**os.environ, "COPY_TO": str(copies)}) for _ in range(2)]
+                              env={**os.environ, "COPY_TO": str(copies), "PACK_TO": str(pack)}) for _ in range(2)]
     assert [p.returncode for p in outputs] == [0, 0], outputs[-1].stderr[-3000:]
     assert "Resuming" not in outputs[0].stdout and "at iteration 1," in outputs[1].stdout
     runs = sorted((tmp_path / "tron1_flat").iterdir())
@@ -387,3 +388,9 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
     assert sum(n.startswith("events.") for n in copied) == 2
     assert (copies / "model_1.pt").read_bytes() == (runs[1] / "model_1.pt").read_bytes()
     assert sorted(read_curves(runs)["collection_time"]) == [0, 1]  # one curve across the two runs
+    with tarfile.open(pack) as packed:  # the last chunk's pack: both runs' configs and events, the newest checkpoint
+        members = sorted(packed.getnames())
+    names = [f"tron1_flat/{run.name}/{name}" for run in runs for name in ("config.yaml", "model_1.pt")
+             if name == "config.yaml" or run == runs[1]]
+    assert set(names) <= set(members) and not any(m.endswith("model_0.pt") for m in members)
+    assert sum("/events.out.tfevents." in m for m in members) == 2 and len(members) == 5
