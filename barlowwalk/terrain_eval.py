@@ -199,7 +199,8 @@ def passed_levels(results: list[dict], pass_rate: float = PASS_RATE) -> dict[str
 
 def format_tables(results: list[dict], pass_rate: float = PASS_RATE) -> str:
     """Markdown: the success rate per type (rows) and level (columns) with each type's passed level, then the share
-    of envs that left their tile before any fall, and the mean linear-velocity error per cell."""
+    of envs that fell (the other failures walked too little), the share that left their tile before any fall, and
+    the mean linear-velocity error per cell."""
     types = list(dict.fromkeys(r["type"] for r in results))
     levels = sorted({r["level"] for r in results})
     by_cell = {(r["type"], r["level"]): r for r in results}
@@ -221,6 +222,10 @@ def format_tables(results: list[dict], pass_rate: float = PASS_RATE) -> str:
         f"{results[0]['required_distance']:.2f} m); passed: highest level with >= {pass_rate:.0%} there and below",
         "",
         *table("success_rate", ".0%", "passed"),
+        "",
+        "Fell in the first episode (the other failures ended less than the required distance from their start)",
+        "",
+        *table("fall_rate", ".0%"),
         "",
         "Reached the edge of the own tile before any fall (the terrain curriculum's move-up rule)",
         "",

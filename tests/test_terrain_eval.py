@@ -100,12 +100,14 @@ def test_placing_needs_the_terrain_curriculum_off():
 def test_passed_level_is_the_highest_level_passed_at_and_below():
     cells = [("rough", 0, 1.0), ("rough", 1, 0.9), ("rough", 2, 0.5), ("rough", 3, 1.0),
              ("stairs_up", 0, 0.25), ("stairs_up", 1, 1.0)]
-    results = [{"type": t, "level": l, "envs": 4, "success_rate": s, "exit_rate": 0.0, "lin_vel_error": 0.1,
-                "required_distance": 5.0} for t, l, s in cells]
+    results = [{"type": t, "level": l, "envs": 4, "success_rate": s, "fall_rate": 1.0 - s, "exit_rate": 0.0,
+                "lin_vel_error": 0.1, "required_distance": 5.0} for t, l, s in cells]
     assert passed_levels(results, 0.8) == {"rough": 1, "stairs_up": None}
     assert passed_levels(results, 0.5) == {"rough": 3, "stairs_up": None}
     table = format_tables(results, 0.8)
     assert "| rough | 100% | 90% | 50% | 100% | 1 |" in table and "| stairs_up | 25% | 100% |  |  | - |" in table
+    fell = table.split("Fell in the first episode")[1].split("Reached the edge")[0]
+    assert "| rough | 0% | 10% | 50% | 0% |" in fell and "| stairs_up | 75% | 0% |  |  |" in fell
 
 
 def test_a_walking_policy_passes_where_an_untrained_one_fails(tmp_path, capsys):
