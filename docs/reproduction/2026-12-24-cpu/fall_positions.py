@@ -1,9 +1,10 @@
 """A probe (docs/rough_curriculum.md, section 22), run from the repository root with PYTHONPATH=.:
 
-    python docs/reproduction/2026-12-24-cpu/fall_positions.py CHECKPOINT ENVS_PER_CELL [HEADING_GAIN]
+    python docs/reproduction/2026-12-24-cpu/fall_positions.py CHECKPOINT ENVS_PER_CELL [HEADING_GAIN [SPEED]]
 
 With HEADING_GAIN k > 0 the yaw-rate command of every step is k times the heading error against the heading at the
 start (clipped to +-1 rad/s, training's range) instead of 0: a diagnostic of the yaw drift, not the bar's protocol.
+SPEED (m/s, default the bar's 0.5) is the forward command; "5 m from the start" stays 5 m whatever it is.
 
 Where on a stairs tile the first episode's fall happens (Chebyshev distance of the base from the
 tile centre -> riser index), for the bar's evaluation setup (randomization, pushes, noise, 20 s at 0.5 m/s)."""
@@ -12,10 +13,11 @@ from barlowwalk.loading import load_policy
 from barlowwalk.terrain_eval import assign_cells, eval_overrides
 ckpt, per_cell = sys.argv[1], int(sys.argv[2])
 gain = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
+speed = float(sys.argv[4]) if len(sys.argv) > 4 else 0.5
 from tron1_env.utils.math import quat_yaw
 types, levels = ["stairs_up", "stairs_down"], [4, 6]
 n = per_cell * len(types) * len(levels)
-loaded = load_policy(ckpt, "cpu", n, overrides=eval_overrides(0.5), seed=0)
+loaded = load_policy(ckpt, "cpu", n, overrides=eval_overrides(speed), seed=0)
 env, policy = loaded.env, loaded.policy
 cells = assign_cells(env.terrain, types, levels, n, env.device)
 env.place_on_tiles(cells.levels, cells.cols)
@@ -43,7 +45,7 @@ with torch.inference_mode():
         disp = torch.where(alive, (env.base_pos[:, :2] - start).norm(dim=1), disp)
         d_prev = d_now
 plat, tread = env.cfg.terrain.platform_size / 2, env.cfg.terrain.stair_tread
-print(f"iteration {loaded.iteration}, {per_cell} envs per cell, heading gain {gain}; riser k is crossed at distance {plat} + k * {tread} m")
+print(f"iteration {loaded.iteration}, {per_cell} envs per cell, heading gain {gain}, speed {speed} m/s; riser k is crossed at distance {plat} + k * {tread} m")
 for c, (tt, lv) in enumerate(cells.cells):
     m = cells.cell_ids == c
     fd = fall_d[m]; fd = fd[~fd.isnan()]
