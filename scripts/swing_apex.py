@@ -24,12 +24,14 @@ from tron1_env.legged_robot import ground_probe_offsets
 
 
 def placed_on_cells(checkpoint, types: list[str], levels: list[int], envs_per_cell: int, device: str,
-                    task: str | None = None, sets: list[str] | None = None, seed: int = 1):
+                    task: str | None = None, sets: list[str] | None = None, seed: int = 1, overrides=None):
     """``(loaded policy and env, CellAssignment)``: ``envs_per_cell`` envs on every (type, level) cell, walking
-    forward at 0.5 m/s with no randomization and no pushes."""
+    forward at 0.5 m/s with no randomization and no pushes, or as ``overrides`` (an
+    :func:`~barlowwalk.terrain_eval.eval_overrides`) say."""
     num_envs = envs_per_cell * len(types) * len(levels)
-    loaded = load_policy(checkpoint, device, num_envs, task=task, overrides=eval_overrides(0.5, False, False),
-                         sets=sets, seed=seed)
+    if overrides is None:
+        overrides = eval_overrides(0.5, False, False)
+    loaded = load_policy(checkpoint, device, num_envs, task=task, overrides=overrides, sets=sets, seed=seed)
     cells = assign_cells(loaded.env.terrain, types, levels, num_envs, loaded.env.device)
     loaded.env.place_on_tiles(cells.levels, cells.cols)
     return loaded, cells

@@ -390,7 +390,7 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
     assert sorted(read_curves(runs)["collection_time"]) == [0, 1]  # one curve across the two runs
     with tarfile.open(pack) as packed:  # the last chunk's pack: both runs' configs and events, the newest checkpoint
         members = sorted(packed.getnames())
-    names = [f"tron1_flat/{run.name}/{name}" for run in runs for name in ("config.yaml", "model_1.pt")
-             if name == "config.yaml" or run == runs[1]]
-    assert set(names) <= set(members) and not any(m.endswith("model_0.pt") for m in members)
+    names = {f"tron1_flat/{runs[0].name}/config.yaml", f"tron1_flat/{runs[1].name}/config.yaml",
+             f"tron1_flat/{runs[1].name}/model_1.pt"}
+    assert names <= set(members) and not any(m.endswith("model_0.pt") for m in members)
     assert sum("/events.out.tfevents." in m for m in members) == 2 and len(members) == 5

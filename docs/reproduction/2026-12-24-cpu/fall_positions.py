@@ -9,24 +9,23 @@ SPEED (m/s, default the bar's 0.5) is the forward command; "5 m from the start" 
 Where on a stairs tile the first episode's fall happens (Chebyshev distance of the base from the
 tile centre -> riser index), for the bar's evaluation setup (randomization, pushes, noise, 20 s at 0.5 m/s)."""
 import sys, torch, collections
-from barlowwalk.loading import load_policy
-from barlowwalk.terrain_eval import assign_cells, eval_overrides
+from barlowwalk.terrain_eval import eval_overrides
+from scripts.swing_apex import placed_on_cells
 ckpt, per_cell = sys.argv[1], int(sys.argv[2])
 gain = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
 speed = float(sys.argv[4]) if len(sys.argv) > 4 else 0.5
 from tron1_env.utils.math import quat_yaw
 types, levels = ["stairs_up", "stairs_down"], [4, 6]
 n = per_cell * len(types) * len(levels)
-loaded = load_policy(ckpt, "cpu", n, overrides=eval_overrides(speed), seed=0)
+loaded, cells = placed_on_cells(ckpt, types, levels, per_cell, "cpu", seed=0, overrides=eval_overrides(speed))
 env, policy = loaded.env, loaded.policy
-cells = assign_cells(env.terrain, types, levels, n, env.device)
-env.place_on_tiles(cells.levels, cells.cols)
 centre = env.terrain.origins_tensor()[cells.levels, cells.cols][:, :2]
 alive = torch.ones(n, dtype=torch.bool); fall_d = torch.full((n,), float("nan")); fall_t = torch.full((n,), float("nan"))
 max_d = torch.zeros(n)
 start = env.base_pos[:, :2].clone()
 disp = torch.zeros(n)
 heading = quat_yaw(env.base_quat).clone()
+d_prev = (env.base_pos[:, :2] - centre).abs().amax(dim=1)
 obs = env.get_observations()
 with torch.inference_mode():
     for t in range(int(20 / env.dt)):
@@ -38,7 +37,7 @@ with torch.inference_mode():
         # base position before the reset: the env resets inside step, so track the last pre-step distance
         d_now = (env.base_pos[:, :2] - centre).abs().amax(dim=1)
         fell = dones & alive & ~extras["time_outs"]
-        fall_d = torch.where(fell, d_prev, fall_d) if t else fall_d
+        fall_d = torch.where(fell, d_prev, fall_d)
         fall_t = torch.where(fell, torch.tensor(t * env.dt), fall_t)
         alive &= ~dones
         max_d = torch.where(alive, torch.maximum(max_d, d_now), max_d)
