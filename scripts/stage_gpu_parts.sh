@@ -4,11 +4,13 @@
 #
 #   bash scripts/stage_gpu_parts.sh            # wheels and kernel cache (about 6 minutes on 2 cores)
 #   NO_KERNEL_CACHE=1 bash scripts/stage_gpu_parts.sh
+#   RECUT=1 bash scripts/stage_gpu_parts.sh    # only re-cut the existing .whl/q* for a grown tree (seconds)
 #
 # It runs the device notes' fetch-wheels.sh (DEVICE_NOTES, default ../shared/device) and re-cuts its output into
 # .whl/q1 .. .whl/qN: a transfer carries the working tree too and holds 64 MiB in all, so the warp wheel is cut into
 # as many pieces as leave room for the tree (N-1 parts; three while the tree is under ~16 MB). The last part holds
-# the other wheels, the warp checksum (the install runs with it) and warpcache*.tgz, the sm_90 binaries of both
+# the other wheels, the warp checksum (the install runs with it) and warpcache*.tgz (or, where they do not fit
+# beside the tree, the part before it), the sm_90 binaries of both
 # tasks, of tron1_rough with MuJoCo Warp's collider and of both with termination.body_contact: sensors
 # (scripts/cuda_kernel_cache.py). Each part's stage.sh is
 # scripts/device_stage.sh. On the GPU machine, one call each, back to back (a machine waits only ~30 s between calls):
@@ -21,10 +23,19 @@ notes="${DEVICE_NOTES:-../shared/device}"
 transfer_limit=$((64 * 1024 * 1024 - 2 * 1000 * 1000))  # less a margin for files written before the transfer
 tree=$(git ls-files -co --exclude-standard -z | du -cb --files0-from=- | tail -1 | cut -f1)
 room=$((transfer_limit - tree))
-bash "$notes/fetch-wheels.sh"
+if [[ -n "${RECUT:-}" ]]; then  # the parts of an earlier cut, kernel caches included, become fetch-wheels.sh's output
+  old_last=$(ls -d .whl/q* | sort -V | tail -1)
+  rm -rf .whl/p1 .whl/p2 .whl/p3 && mkdir -p .whl/p1 .whl/p2 && mv "$old_last" .whl/p3
+  for ((i = 0; i < $(cat .whl/p3/warp.parts); i++)); do cat .whl/q*/warp.part$i; done > .whl/p1/warp.part0
+  touch .whl/p2/warp.part1 .whl/p3/warp.part2 && rm -f .whl/p3/warp.parts .whl/p3/stage.sh
+  NO_KERNEL_CACHE=1
+else
+  bash "$notes/fetch-wheels.sh"
+fi
 rm -rf .whl/q* && mkdir -p .whl/cut
 whl=$(awk '{print $2}' .whl/p3/warp.sha256)
 cat .whl/p1/warp.part0 .whl/p2/warp.part1 .whl/p3/warp.part2 > ".whl/cut/$whl"
+(cd .whl/cut && sha256sum -c --quiet ../p3/warp.sha256)
 pieces=$(( ($(stat -c %s ".whl/cut/$whl") + room - 1) / room ))
 split -n "$pieces" -d -a 2 ".whl/cut/$whl" .whl/cut/warp.part && rm ".whl/cut/$whl"
 for ((i = 0; i < pieces; i++)); do
@@ -32,6 +43,7 @@ for ((i = 0; i < pieces; i++)); do
 done
 last=.whl/q$((pieces + 1))
 mkdir -p "$last" && cp .whl/p3/*.whl .whl/p3/warp.sha256 "$last"/ && echo "$pieces" > "$last/warp.parts"
+cp .whl/p3/warpcache*.tgz "$last"/ 2>/dev/null || true  # RECUT keeps the earlier caches
 rm -rf .whl/p1 .whl/p2 .whl/p3 .whl/cut
 for part in .whl/q*; do cp scripts/device_stage.sh "$part/stage.sh"; done
 if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
@@ -44,6 +56,10 @@ if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
   # nineteenth session): MuJoCo Warp's capsule and box heightfield kernels
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" python scripts/cuda_kernel_cache.py \
     --set env.termination.body_contact=sensors --tar "$last/warpcache_sensors.tgz"
+fi
+if (( $(du -cb "$last" | tail -1 | cut -f1) > room )); then  # the caches go one part earlier: stage.sh unpacks
+  caches=.whl/q$((pieces + 1)) last=.whl/q$((pieces + 2))       # them when the last part installs the wheels
+  mv "$caches" "$last" && mkdir "$caches" && mv "$last"/warpcache*.tgz "$caches"/ && cp scripts/device_stage.sh "$caches/stage.sh"
 fi
 for part in .whl/q*; do
   size=$(du -cb "$part" | tail -1 | cut -f1)
