@@ -26,6 +26,7 @@ room=$((transfer_limit - tree))
 if [[ -n "${RECUT:-}" ]]; then  # the parts of an earlier cut, kernel caches included, become fetch-wheels.sh's output
   old_last=$(ls -d .whl/q* | sort -V | tail -1)
   rm -rf .whl/p1 .whl/p2 .whl/p3 && mkdir -p .whl/p1 .whl/p2 && mv "$old_last" .whl/p3
+  mv .whl/q*/warpcache*.tgz .whl/p3/ 2>/dev/null || true  # from a caches part of their own
   for ((i = 0; i < $(cat .whl/p3/warp.parts); i++)); do cat .whl/q*/warp.part$i; done > .whl/p1/warp.part0
   touch .whl/p2/warp.part1 .whl/p3/warp.part2 && rm -f .whl/p3/warp.parts .whl/p3/stage.sh
   NO_KERNEL_CACHE=1
