@@ -19,8 +19,10 @@ if (( $# < 2 )); then
   echo "usage: $0 SECONDS LOG_ROOT [train.py options]" >&2
   exit 2
 fi
-seconds=$1 log_root=$2
+seconds=$1 log_root=$(realpath -m "$2")  # paths relative to the caller's directory: the chunk runs from the root
 shift 2
+[[ -n "${COPY_TO:-}" ]] && COPY_TO=$(realpath -m "$COPY_TO")
+[[ -n "${PACK_TO:-}" ]] && PACK_TO=$(realpath -m "$PACK_TO")
 task=tron1_flat
 for ((i = 1; i <= $#; i++)); do
   [[ "${!i}" == --task ]] && { j=$((i + 1)); task=${!j}; }
@@ -48,9 +50,8 @@ if [[ -n "${COPY_TO:-}" ]]; then
   echo "Copied $last, its config and events to $COPY_TO"
 fi
 if [[ -n "${PACK_TO:-}" ]]; then
-  pack=$(realpath -m "$PACK_TO")
-  mkdir -p "$(dirname "$pack")"
-  (cd "$log_root" && tar czf "$pack" "$task"/*/config.yaml "$task"/*/events.out.tfevents.* \
+  mkdir -p "$(dirname "$PACK_TO")"
+  (cd "$log_root" && tar czf "$PACK_TO" "$task"/*/config.yaml "$task"/*/events.out.tfevents.* \
     "$(realpath --relative-to=. "$last")")
   echo "Packed $last and the configs and events of every $task run under $log_root into $PACK_TO"
 fi

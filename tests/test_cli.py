@@ -374,14 +374,15 @@ def test_train_in_chunks_starts_a_new_run_from_init_from_weights(trained, tmp_pa
 def test_train_in_chunks_resumes_the_newest_run(tmp_path):
     from barlowwalk.curves import read_curves
 
-    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path), "--task", "tron1_flat",
+    # LOG_ROOT, COPY_TO and PACK_TO relative to the caller's directory (the chunks train from the repository root)
+    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", "chunks", "--task", "tron1_flat",
              "--num_envs", "8", "--max_iterations", "1"]
     copies, pack = tmp_path / "out", tmp_path / "packed" / "arm.tgz"
     outputs = [subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900,
-                              env={**os.environ, "COPY_TO": str(copies), "PACK_TO": str(pack)}) for _ in range(2)]
+                              env={**os.environ, "COPY_TO": "out", "PACK_TO": "packed/arm.tgz"}) for _ in range(2)]
     assert [p.returncode for p in outputs] == [0, 0], outputs[-1].stderr[-3000:]
     assert "Resuming" not in outputs[0].stdout and "at iteration 1," in outputs[1].stdout
-    runs = sorted((tmp_path / "tron1_flat").iterdir())
+    runs = sorted((tmp_path / "chunks" / "tron1_flat").iterdir())
     assert len(runs) == 2
     copied = sorted(p.name for p in copies.iterdir())  # each chunk's newest checkpoint: model_0, then model_1
     assert {"config.yaml", "model_0.pt", "model_1.pt"} <= set(copied)
