@@ -40,14 +40,14 @@ cuda_tests() {
 }
 if has tron1_flat; then
   cuda_tests 70 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
-  cuda_tests 100 tests/test_env_cuda.py -k "not tron1_rough"  # with one torch.compile
+  cuda_tests 150 tests/test_env_cuda.py -k "not tron1_rough"  # three torch.compiles (~20 s each): the CUDA default
 fi
 if has tron1_rough; then
-  cuda_tests 60 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default
+  cuda_tests 110 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default, compiled and not
   cuda_tests 70 tests/test_env_cuda.py -k "tron1_rough and post_physics"
 fi
 cd benchmarks
-has tron1_flat && timeout 50 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
+has tron1_flat && timeout 75 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
   | tee "$OUT/step_flat.log"
-has tron1_rough && timeout 70 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
+has tron1_rough && timeout 95 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
   2>&1 | tee "$OUT/step_rough.log"

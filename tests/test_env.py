@@ -14,6 +14,7 @@ import warp as wp
 import tron1_env
 from mujoco_reference import lowest_sole_corner
 from warp_state import warp_arrays
+from tron1_env.config import SimCfg
 from tron1_env.utils.config import ConfigError
 
 N = 4
@@ -324,6 +325,13 @@ def test_action_history_holds_the_last_two_actions(env):
     env.step(first)
     env.step(second)
     assert torch.equal(env.last_actions, second) and torch.equal(env.last_last_actions, first)
+
+
+def test_default_compiles_the_step_on_cuda_only(env):
+    """``sim.compile_torch: cuda``, the default: the CPU env steps the eager code, without a compile at start."""
+    assert env.cfg.sim.compile_torch == "cuda" and env._post_physics_graph.fn == env._post_physics
+    assert [SimCfg(compile_torch=flag).compiles_torch_on(device) for flag in ("cuda", True, False)
+            for device in ("cpu", "cuda")] == [False, True, True, True, False, False]
 
 
 @pytest.mark.parametrize("task", ["tron1_flat", "tron1_rough"])

@@ -155,10 +155,11 @@ class EagerCheckedGraph:
 
 @pytest.mark.parametrize(
     "task, resets, compiled",
-    [("tron1_flat", False, False), ("tron1_flat", True, False), ("tron1_flat", False, True),
-     ("tron1_rough", True, False), ("tron1_rough", False, False)],
+    [("tron1_flat", False, False), ("tron1_flat", True, False), ("tron1_flat", False, True), ("tron1_flat", True, True),
+     ("tron1_rough", True, False), ("tron1_rough", False, False), ("tron1_rough", True, True)],
     ids=["post_physics-tron1_flat", "whole_step-tron1_flat", "compiled_post_physics-tron1_flat",
-         "whole_step-tron1_rough", "post_physics-tron1_rough"],
+         "compiled_whole_step-tron1_flat", "whole_step-tron1_rough", "post_physics-tron1_rough",
+         "compiled_whole_step-tron1_rough"],
 )
 def test_captured_step_matches_eager(task, resets, compiled):
     """The torch code after the physics replayed as a CUDA graph gives what the eager code gives on the same state,
@@ -166,7 +167,8 @@ def test_captured_step_matches_eager(task, resets, compiled):
     on tron1_rough. With ``sim.capture_resets`` (the default) the graph holds the state, rewards, terminations,
     logging, the resets with Warp's reset kernels, the commands and the observations; without it, the post-physics
     part only, whose attributes the env must read again after each replay (``GraphedCall``'s ``owner``). With
-    ``sim.compile_torch`` that graph holds inductor's kernels of the post-physics part, checked against the eager code."""
+    ``sim.compile_torch`` that graph holds inductor's kernels of the post-physics part, checked against the eager code
+    (post-physics) or against the uncaptured step with the same compiled part (whole step, the default on CUDA)."""
     env = tron1_env.make(task, num_envs=64, device="cuda",
                          **{"sim.capture_resets": resets, "sim.compile_torch": compiled})
     name, eager = ("_after_physics_graph", env._after_physics) if resets else ("_post_physics_graph", env._post_physics)

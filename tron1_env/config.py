@@ -98,14 +98,17 @@ class SimCfg:
     ops, most of a step's host time on a GPU: tron1_flat's step at 4096 envs takes 5.3 ms instead of 9.5 on an H200,
     docs/benchmarks.md). Checked against the eager code on a GPU by ``tests/test_env_cuda.py``; tasks that recompute
     mass constants at every reset run those steps eagerly."""
-    compile_torch: bool = False
+    compile_torch: bool | Literal["cuda"] = "cuda"
     """Compile ``LeggedRobot._post_physics`` (state, terminations, rewards: ~300 aten ops per step) with
     ``torch.compile``: inductor fuses them into one kernel on the CPU and a few on CUDA, which the CUDA graph of the
-    step then captures. Compiling takes ~15 s at start. On an H200 (2026-12-24) it took the step at 4096 envs from
-    8.09 to 7.65 ms (tron1_rough) and from 4.60 to 4.36 ms (tron1_flat). Off by default until its CUDA test
-    (``tests/test_env_cuda.py``) passes: until the twentieth session the compiled step bound ``feet_air_time`` to a
-    new tensor, which the captured graph did not read (docs/benchmarks.md). ``tests/test_env.py`` checks it against
-    the eager code on the CPU."""
+    step then captures. ``"cuda"`` (the default) compiles on a CUDA device only: there it pays (H200, 2026-12-24: the
+    step at 4096 envs from 8.09 to 7.65 ms on tron1_rough, 4.60 to 4.36 ms on tron1_flat), while on the CPU, where
+    the step is dispatch-bound elsewhere, its ~15 s of compiling at start would outweigh it. ``tests/test_env.py``
+    checks the compiled step against the eager code on the CPU, ``tests/test_env_cuda.py`` on a GPU."""
+
+    def compiles_torch_on(self, device_type: str) -> bool:
+        """Whether :attr:`compile_torch` compiles on a device of this type (``"cpu"``, ``"cuda"``)."""
+        return self.compile_torch is True or (self.compile_torch == "cuda" and device_type == "cuda")
 
 
 @dataclass

@@ -73,7 +73,8 @@ class LeggedRobot(VecEnv):
         self._prepare_rewards()
         capture = cfg.sim.capture_torch
         whole_step = capture and cfg.sim.capture_resets and self._resets_capturable()
-        post_physics = torch.compile(self._post_physics, dynamic=False) if cfg.sim.compile_torch else self._post_physics
+        compiled = cfg.sim.compiles_torch_on(self.device.type)
+        post_physics = torch.compile(self._post_physics, dynamic=False) if compiled else self._post_physics
         self._post_physics_graph = GraphedCall(post_physics, self.device, capture and not whole_step, owner=self)
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
