@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The GPU measurements of docs/benchmarks.md in one 10-minute call, on a GPU machine with the stack installed (see
 # ../shared/device/README.md), from the repository root:  bash benchmarks/gpu_suite.sh
-# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 570 s: enough with Warp's
-# kernel cache staged, not for a cold compile), so one failure or a slow step leaves the rest. The learning profile
-# (`train_throughput.py --profile`) and the torch.compile A/B of learning are calls of their own (docs/benchmarks.md,
-# "Ready for the next machine").
+# Results land in $OUT (default /tmp/bench). Each step has its own time limit (together 575 s: enough with Warp's
+# kernel cache staged, not for a cold compile), so one failure or a slow step leaves the rest. The limits were set
+# for the compiled step, the CUDA default since the twenty-second session, before the suite ran with it.
+# `[post_physics-tron1_rough]`, not a default mode, is left to a call of its own
+# (`pytest tests/test_env_cuda.py -k 'tron1_rough and post_physics'`), as are the learning profile
+# (`train_throughput.py --profile`) and the torch.compile A/B of learning (docs/benchmarks.md, "Ready for the next
+# machine").
 # The solver sweep, the 1024/8192-env throughput and the mini-batch generator were measured on 2026-12-16
 # (docs/benchmarks.md) and are not repeated.
 set -u
@@ -21,7 +24,7 @@ git rev-parse --short HEAD 2>/dev/null | tee -a "$OUT/gpu.txt"
 cubins() { find "${WARP_CACHE_PATH:-$HOME/.cache/warp}" -name '*.cubin' 2>/dev/null | wc -l; }
 TASKS=${TASKS:-tron1_flat tron1_rough}
 has() { [[ " $TASKS " == *" $1 "* ]]; }
-for task_limit in tron1_flat:60 tron1_rough:90; do
+for task_limit in tron1_flat:45 tron1_rough:75; do
   task=${task_limit%:*} before=$(cubins)
   has "$task" || continue
   timeout "${task_limit#*:}" python benchmarks/env_throughput.py --task "$task" --num_envs 64 --steps 5 --warmup 5 \
@@ -40,14 +43,13 @@ cuda_tests() {
 }
 if has tron1_flat; then
   cuda_tests 70 tests/test_device_and_sampling.py tests/test_barlow_cuda.py
-  cuda_tests 150 tests/test_env_cuda.py -k "not tron1_rough"  # three torch.compiles (~20 s each): the CUDA default
+  cuda_tests 140 tests/test_env_cuda.py -k "not tron1_rough"  # four torch.compiles (~20 s each, the CUDA default)
 fi
 if has tron1_rough; then
   cuda_tests 110 tests/test_env_cuda.py -k "tron1_rough and whole_step"  # the training default, compiled and not
-  cuda_tests 70 tests/test_env_cuda.py -k "tron1_rough and post_physics"
 fi
 cd benchmarks
-has tron1_flat && timeout 75 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
+has tron1_flat && timeout 60 python step_profile.py --task tron1_flat --num_envs 4096 --sections split profile 2>&1 \
   | tee "$OUT/step_flat.log"
-has tron1_rough && timeout 95 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
+has tron1_rough && timeout 75 python step_profile.py --task tron1_rough --num_envs 4096 --sections split profile \
   2>&1 | tee "$OUT/step_rough.log"
