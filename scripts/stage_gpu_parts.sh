@@ -60,7 +60,8 @@ if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
 fi
 if (( $(du -cb "$last" | tail -1 | cut -f1) > room )); then  # the caches go one part earlier: stage.sh unpacks
   caches=.whl/q$((pieces + 1)) last=.whl/q$((pieces + 2))       # them when the last part installs the wheels
-  mv "$caches" "$last" && mkdir "$caches" && mv "$last"/warpcache*.tgz "$caches"/ && cp scripts/device_stage.sh "$caches/stage.sh"
+  mv "$caches" "$last" && mkdir "$caches" && mv "$last"/warpcache*.tgz "$caches"/
+  cp scripts/device_stage.sh "$caches/stage.sh"
 fi
 for part in .whl/q*; do
   size=$(du -cb "$part" | tail -1 | cut -f1)

@@ -212,7 +212,8 @@ def test_bad_set_key_fails_naming_the_key_and_writes_nothing(tmp_path):
         ({"sets": ["train.algorithm.gamma=fast"]}, "'train.algorithm.gamma' must be a number"),
         ({"sets": ["train.algorithm.update_mode=grap"]}, "Did you mean 'graph'? Valid choices: auto, graph, rollout,"),
         ({"sets": ["rewards.weights.torques=0"]}, "must start with 'env.' or 'train.'"),
-        ({"sets": ["env.sim.compile_torch=gpu"]}, "'env.sim.compile_torch' = 'gpu' is not allowed. Valid choices: cuda."),
+        ({"sets": ["env.sim.compile_torch=gpu"]},
+         "'env.sim.compile_torch' = 'gpu' is not allowed. Valid choices: cuda."),
     ],
 )
 def test_config_errors_name_the_key_and_the_closest_choices(kwargs, message):
