@@ -14,6 +14,9 @@
 # PACK_TO=FILE.tgz (one file, for a machine that returns only a few, e.g. $OUT/control.tgz): after the chunk, pack
 # the config.yaml and events of every run of the task under LOG_ROOT (the chunks' joined curves) and the newest
 # run's latest model_<it>.pt into FILE, paths relative to LOG_ROOT.
+# UNPACK_FROM=FILE.tgz (an earlier chunk's PACK_TO, carried to a fresh machine when the last one was taken back):
+# where LOG_ROOT holds no run of the task yet, unpack FILE into LOG_ROOT first; the chunk then resumes its newest run
+# (before START_FROM and INIT_FROM), and the curves stay joined.
 set -euo pipefail
 if (( $# < 2 )); then
   echo "usage: $0 SECONDS LOG_ROOT [train.py options]" >&2
@@ -23,10 +26,16 @@ seconds=$1 log_root=$(realpath -m "$2")  # paths relative to the caller's direct
 shift 2
 [[ -n "${COPY_TO:-}" ]] && COPY_TO=$(realpath -m "$COPY_TO")
 [[ -n "${PACK_TO:-}" ]] && PACK_TO=$(realpath -m "$PACK_TO")
+[[ -n "${UNPACK_FROM:-}" ]] && UNPACK_FROM=$(realpath "$UNPACK_FROM")
 task=tron1_flat
 for ((i = 1; i <= $#; i++)); do
   [[ "${!i}" == --task ]] && { j=$((i + 1)); task=${!j}; }
 done
+if [[ -n "${UNPACK_FROM:-}" ]] && ! compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
+  mkdir -p "$log_root"
+  tar xzf "$UNPACK_FROM" -C "$log_root"
+  echo "Unpacked $UNPACK_FROM into $log_root"
+fi
 start=()
 if compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
   start=(--resume --load_run -1)

@@ -397,3 +397,11 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
              f"tron1_flat/{runs[1].name}/model_1.pt"}
     assert names <= set(members) and not any(m.endswith("model_0.pt") for m in members)
     assert sum("/events.out.tfevents." in m for m in members) == 2 and len(members) == 5
+    # A fresh machine with only that pack (UNPACK_FROM): the chunk unpacks it and resumes the newest run.
+    third = subprocess.run([*chunk[:2], "fresh", *chunk[3:]], cwd=tmp_path, capture_output=True, text=True,
+                           timeout=900, env={**os.environ, "UNPACK_FROM": "packed/arm.tgz"})
+    assert third.returncode == 0, third.stderr[-3000:]
+    assert "Unpacked" in third.stdout and "at iteration 2," in third.stdout
+    fresh_runs = sorted((tmp_path / "fresh" / "tron1_flat").iterdir())
+    assert len(fresh_runs) == 3 and (fresh_runs[-1] / "model_2.pt").is_file()
+    assert sorted(read_curves(fresh_runs)["collection_time"]) == [0, 1, 2]
