@@ -352,8 +352,8 @@ def test_compiled_step_matches_eager(task):
         (obs_e, rew_e, done_e, info_e), (obs_c, rew_c, done_c, info_c) = eager.step(actions), compiled.step(actions)
         torch.testing.assert_close(rew_c, rew_e, rtol=1e-5, atol=1e-6)
         assert torch.equal(done_c, done_e)
-        for key in obs_e.keys():
-            torch.testing.assert_close(obs_c[key], obs_e[key], rtol=1e-5, atol=1e-6)
+        for key in obs_e.keys():  # the critic's heights: float32 rounding of terrain coordinates (~10 m), scaled
+            torch.testing.assert_close(obs_c[key], obs_e[key], rtol=1e-5, atol=1e-5)
         for key, value in info_e["episode"].items():
             torch.testing.assert_close(info_c["episode"][key], value, rtol=1e-5, atol=1e-6, msg=key)
         torch.testing.assert_close(compiled.action_history, eager.action_history)

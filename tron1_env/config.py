@@ -99,12 +99,14 @@ class SimCfg:
     docs/benchmarks.md). Checked against the eager code on a GPU by ``tests/test_env_cuda.py``; tasks that recompute
     mass constants at every reset run those steps eagerly."""
     compile_torch: bool | Literal["cuda"] = "cuda"
-    """Compile ``LeggedRobot._post_physics`` (state, terminations, rewards: ~300 aten ops per step) with
-    ``torch.compile``: inductor fuses them into one kernel on the CPU and a few on CUDA, which the CUDA graph of the
-    step then captures. ``"cuda"`` (the default) compiles on a CUDA device only: there it pays (H200, 2026-12-24: the
-    step at 4096 envs from 8.09 to 7.65 ms on tron1_rough, 4.60 to 4.36 ms on tron1_flat), while on the CPU, where
-    the step is dispatch-bound elsewhere, its ~15 s of compiling at start would outweigh it. ``tests/test_env.py``
-    checks the compiled step against the eager code on the CPU, ``tests/test_env_cuda.py`` on a GPU."""
+    """Compile ``LeggedRobot._post_physics`` (state, terminations, rewards: ~300 aten ops per step), the episode log
+    and the observations (~160 more; their noise draw, which dynamo cannot trace with a generator, runs eagerly) with
+    ``torch.compile``: inductor fuses them into a few kernels, which the CUDA graph of the step then captures.
+    ``"cuda"`` (the default) compiles on a CUDA device only: there it pays (H200, 2026-12-24, the post-physics part
+    alone compiled: the step at 4096 envs from 8.09 to 7.65 ms on tron1_rough, 4.60 to 4.36 ms on tron1_flat), while
+    on the CPU, where the step is dispatch-bound elsewhere, its ~15 s of compiling at start would outweigh it.
+    ``tests/test_env.py`` checks the compiled step against the eager code on the CPU, ``tests/test_env_cuda.py`` on a
+    GPU."""
 
     def compiles_torch_on(self, device_type: str) -> bool:
         """Whether :attr:`compile_torch` compiles on a device of this type (``"cpu"``, ``"cuda"``)."""

@@ -74,8 +74,11 @@ class LeggedRobot(VecEnv):
         capture = cfg.sim.capture_torch
         whole_step = capture and cfg.sim.capture_resets and self._resets_capturable()
         compiled = cfg.sim.compiles_torch_on(self.device.type)
-        post_physics = torch.compile(self._post_physics, dynamic=False) if compiled else self._post_physics
-        self._post_physics_graph = GraphedCall(post_physics, self.device, capture and not whole_step, owner=self)
+        maybe_compiled = (lambda fn: torch.compile(fn, dynamic=False)) if compiled else (lambda fn: fn)
+        self._post_physics_graph = GraphedCall(maybe_compiled(self._post_physics), self.device,
+                                               capture and not whole_step, owner=self)
+        self._log_episode = maybe_compiled(self._episode_log)
+        self._observe = maybe_compiled(self._compute_observations)  # the noise draw runs eagerly between two graphs
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
         self._set_gains()
@@ -322,11 +325,11 @@ class LeggedRobot(VecEnv):
         rewards = self._post_physics_graph().clone()
         dones = self.reset_buf.clone()
         time_outs = self.time_out_buf.clone()
-        episode = self._episode_log(dones)
+        episode = self._log_episode(dones)
         self._reset(dones)  # also draws the reset envs' first command
         resample_steps = max(1, round(self.cfg.commands.resampling_time / self.dt))
         self._resample_commands((self.episode_length_buf % resample_steps == 0) & (self.episode_length_buf > 0))
-        return self._compute_observations(dones), rewards, dones, time_outs, episode
+        return self._observe(dones), rewards, dones, time_outs, episode
 
     def _resets_capturable(self) -> bool:
         """Whether the resets keep the CUDA-graph contract (``sim.capture_resets``); a task whose resets launch
