@@ -77,8 +77,10 @@ class LeggedRobot(VecEnv):
         maybe_compiled = (lambda fn: torch.compile(fn, dynamic=False)) if compiled else (lambda fn: fn)
         self._post_physics_graph = GraphedCall(maybe_compiled(self._post_physics), self.device,
                                                capture and not whole_step, owner=self)
+        # The step's episode log and observations (a task's overrides included), compiled where the post-physics part
+        # is; the observation noise is drawn eagerly between two compiled graphs (dynamo cannot trace a generator).
         self._log_episode = maybe_compiled(self._episode_log)
-        self._observe = maybe_compiled(self._compute_observations)  # the noise draw runs eagerly between two graphs
+        self._observe = maybe_compiled(self._compute_observations)
         self._after_physics_graph = GraphedCall(self._after_physics, self.device, whole_step, owner=self,
                                                 generators=(self.generator,))
         self._set_gains()
