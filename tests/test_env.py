@@ -330,6 +330,7 @@ def test_action_history_holds_the_last_two_actions(env):
 def test_default_compiles_the_step_on_cuda_only(env):
     """``sim.compile_torch: cuda``, the default: the CPU env steps the eager code, without a compile at start."""
     assert env.cfg.sim.compile_torch == "cuda" and env._post_physics_graph.fn == env._post_physics
+    assert env._log_episode == env._episode_log and env._observe == env._compute_observations
     assert [SimCfg(compile_torch=flag).compiles_torch_on(device) for flag in ("cuda", True, False)
             for device in ("cpu", "cuda")] == [False, True, True, True, False, False]
 
@@ -353,7 +354,7 @@ def test_compiled_step_matches_eager(task):
         torch.testing.assert_close(rew_c, rew_e, rtol=1e-5, atol=1e-6)
         assert torch.equal(done_c, done_e)
         for key in obs_e.keys():  # the critic's heights: float32 rounding of terrain coordinates (~10 m), scaled
-            torch.testing.assert_close(obs_c[key], obs_e[key], rtol=1e-5, atol=1e-5)
+            torch.testing.assert_close(obs_c[key], obs_e[key], rtol=1e-5, atol=1e-5 if key == "critic" else 1e-6)
         for key, value in info_e["episode"].items():
             torch.testing.assert_close(info_c["episode"][key], value, rtol=1e-5, atol=1e-6, msg=key)
         torch.testing.assert_close(compiled.action_history, eager.action_history)
