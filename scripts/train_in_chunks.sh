@@ -31,13 +31,14 @@ task=tron1_flat
 for ((i = 1; i <= $#; i++)); do
   [[ "${!i}" == --task ]] && { j=$((i + 1)); task=${!j}; }
 done
-if [[ -n "${UNPACK_FROM:-}" ]] && ! compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
+has_run() { compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; }  # a run of the task with a checkpoint
+if [[ -n "${UNPACK_FROM:-}" ]] && ! has_run; then
   mkdir -p "$log_root"
   tar xzf "$UNPACK_FROM" -C "$log_root"
   echo "Unpacked $UNPACK_FROM into $log_root"
 fi
 start=()
-if compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; then
+if has_run; then
   start=(--resume --load_run -1)
 elif [[ -n "${START_FROM:-}" ]]; then
   start=(--resume --load_run "$(realpath "$START_FROM")")
