@@ -102,8 +102,8 @@ class SimCfg:
     """Compile ``LeggedRobot._post_physics`` (state, terminations, rewards: ~300 aten ops per step), the episode log
     and the observations (~160 more; their noise draw, which dynamo cannot trace with a generator, runs eagerly) with
     ``torch.compile``: inductor fuses them into a few kernels, which the CUDA graph of the step then captures.
-    ``"cuda"`` (the default) compiles on a CUDA device only: there it pays (H200, 2026-12-24, the post-physics part
-    alone compiled: the step at 4096 envs from 8.09 to 7.65 ms on tron1_rough, 4.60 to 4.36 ms on tron1_flat), while
+    ``"cuda"`` (the default) compiles on a CUDA device only: there it pays (H100, 2026-12-24, 4096 envs: the step
+    from 8.32 to 7.63 ms on tron1_rough, 4.78 to 4.28 ms on tron1_flat; docs/benchmarks.md), while
     on the CPU, where the step is dispatch-bound elsewhere, its ~15 s of compiling at start would outweigh it.
     ``tests/test_env.py`` checks the compiled step against the eager code on the CPU, ``tests/test_env_cuda.py`` on a
     GPU."""

@@ -157,6 +157,7 @@ env:
     max_tilt: 1.0
     min_base_height: 0.3
     max_joint_vel: 100.0
+    body_contact: probes
   terrain:
     type: heightfield
     tile_size: 8.0
@@ -257,6 +258,7 @@ env:
       min_distance: 2.0
       up_fraction: 0.6
       down_fraction: 0.5
+      fall_moves_down: false
     commands:
       enabled: true
       lin_vel_x:
@@ -276,7 +278,7 @@ env:
       update_interval_s: null
 train:
   num_steps_per_env: 24
-  max_iterations: 10000
+  max_iterations: 600
   save_interval: 50
   seed: 1
   experiment_name: barlowwalk
