@@ -319,6 +319,33 @@ def test_sensors_run_in_the_last_substep_only_with_the_same_results(env):
         assert torch.equal(fast[name], array), name
 
 
+def test_flat_solver_cap_buys_converged_velocities(env):
+    """tron1_flat caps the Newton solver at 5 iterations per substep (configs/tasks/tron1_flat.yaml): from states with
+    feet on the ground and in the air, one policy step ends within 5 cm/s of a solve run to convergence (0.018 m/s
+    at worst here, 0.56 with a cap of 4), where a cap of 1 does not (so the check can fail)."""
+    sim, cap = env.sim, env.cfg.sim.iterations
+    assert cap == 5
+    arrays = warp_arrays(sim.data)
+    torch.manual_seed(0)
+    qvel = {50: [], cap: [], 1: []}
+    try:
+        for _ in range(8):
+            env.step(torch.rand(N, 8) * 2 - 1)
+            start = {name: array.clone() for name, array in arrays.items()}
+            for iterations in qvel:
+                for name, array in arrays.items():
+                    array.copy_(start[name])
+                sim.model.opt.iterations = iterations
+                sim.step()
+                qvel[iterations].append(sim.qvel.clone())
+            for name, array in arrays.items():
+                array.copy_(start[name])
+    finally:
+        sim.model.opt.iterations = cap
+    error = {iterations: (torch.cat(v) - torch.cat(qvel[50])).abs().max().item() for iterations, v in qvel.items()}
+    assert error[cap] < 0.05 < error[1], error
+
+
 def test_action_history_holds_the_last_two_actions(env):
     env.reset()
     first, second = torch.full((N, 8), 0.1), torch.full((N, 8), -0.2)

@@ -4,7 +4,8 @@ Solver choices (``SimCfg`` defaults), for speed and stability at 200 Hz:
 - ``implicitfast`` integrates the position actuators' damping implicitly, so the PD gains (kd up to 1.5 on
   ~0.02 kg m^2 of reflected inertia) stay stable at dt = 5 ms, and costs no more than Euler here.
 - a ``pyramidal`` friction cone gives linear constraint rows that the Newton solver handles cheaply;
-  10 Newton iterations with 20 line-search steps converge for a biped on the ground (mjlab's settings).
+  10 Newton iterations with 20 line-search steps converge for a biped on the ground (mjlab's settings); on a
+  plane 5 do nearly as well (tron1_flat's setting).
 - contact buffers are sized to what the robot can touch: only the two box feet (4 contacts each against a
   plane) plus the few fall-detecting geoms collide with the ground, and only with the ground. ``njmax``
   is a strict per-world cap in MuJoCo Warp (rows past it are silently dropped), so every step the
