@@ -10,7 +10,7 @@
 # .whl/q1 .. .whl/qN: a transfer carries the working tree too and holds 64 MiB in all, so the warp wheel is cut into
 # as many pieces as leave room for the tree (N-1 parts; three while the tree is under ~16 MB). The last part holds
 # the other wheels, the warp checksum (the install runs with it) and warpcache*.tgz (or, where they do not fit
-# beside the tree, the part before it), the sm_90 binaries of both
+# beside the tree, the part before it, with the largest wheels that do not fit either), the sm_90 binaries of both
 # tasks, of tron1_rough with MuJoCo Warp's collider and of both with termination.body_contact: sensors
 # (scripts/cuda_kernel_cache.py). Each part's stage.sh is
 # scripts/device_stage.sh. On the GPU machine, one call each, back to back (a machine waits only ~30 s between calls):
@@ -26,7 +26,7 @@ room=$((transfer_limit - tree))
 if [[ -n "${RECUT:-}" ]]; then  # the parts of an earlier cut, kernel caches included, become fetch-wheels.sh's output
   old_last=$(ls -d .whl/q* | sort -V | tail -1)
   rm -rf .whl/p1 .whl/p2 .whl/p3 && mkdir -p .whl/p1 .whl/p2 && mv "$old_last" .whl/p3
-  mv .whl/q*/warpcache*.tgz .whl/p3/ 2>/dev/null || true  # from a caches part of their own
+  mv .whl/q*/warpcache*.tgz .whl/q*/*.whl .whl/p3/ 2>/dev/null || true  # from a caches part of their own
   for ((i = 0; i < $(cat .whl/p3/warp.parts); i++)); do cat .whl/q*/warp.part$i; done > .whl/p1/warp.part0
   touch .whl/p2/warp.part1 .whl/p3/warp.part2 && rm -f .whl/p3/warp.parts .whl/p3/stage.sh
   NO_KERNEL_CACHE=1
@@ -62,6 +62,11 @@ if (( $(du -cb "$last" | tail -1 | cut -f1) > room )); then  # the caches go one
   caches=.whl/q$((pieces + 1)) last=.whl/q$((pieces + 2))       # them when the last part installs the wheels
   mv "$caches" "$last" && mkdir "$caches" && mv "$last"/warpcache*.tgz "$caches"/
   cp scripts/device_stage.sh "$caches/stage.sh"
+  while (( $(du -cb "$last" | tail -1 | cut -f1) > room )); do  # then the largest wheels, until the last part fits:
+    wheel=$(ls -S "$last"/*.whl | head -1)                       # the install waits for the last part, staged last
+    [[ "$(du -cb "$caches" "$wheel" | tail -1 | cut -f1)" -le "$room" ]] || break
+    mv "$wheel" "$caches"/
+  done
 fi
 for part in .whl/q*; do
   size=$(du -cb "$part" | tail -1 | cut -f1)
