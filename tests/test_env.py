@@ -326,20 +326,19 @@ def test_flat_solver_cap_buys_converged_velocities(env):
     sim, cap = env.sim, env.cfg.sim.iterations
     assert cap == 5
     arrays = warp_arrays(sim.data)
-    torch.manual_seed(0)
+    generator = torch.Generator().manual_seed(0)
     qvel = {50: [], cap: [], 1: []}
     try:
         for _ in range(8):
-            env.step(torch.rand(N, 8) * 2 - 1)
+            env.step(torch.rand(N, 8, generator=generator) * 2 - 1)
             start = {name: array.clone() for name, array in arrays.items()}
-            for iterations in qvel:
+            for iterations in (*qvel, None):  # None: back to the start, for the next env.step
                 for name, array in arrays.items():
                     array.copy_(start[name])
-                sim.model.opt.iterations = iterations
-                sim.step()
-                qvel[iterations].append(sim.qvel.clone())
-            for name, array in arrays.items():
-                array.copy_(start[name])
+                if iterations is not None:
+                    sim.model.opt.iterations = iterations
+                    sim.step()
+                    qvel[iterations].append(sim.qvel.clone())
     finally:
         sim.model.opt.iterations = cap
     error = {iterations: (torch.cat(v) - torch.cat(qvel[50])).abs().max().item() for iterations, v in qvel.items()}

@@ -69,8 +69,8 @@ class SimCfg:
     solver: Literal["newton", "cg"] = "newton"
     iterations: int = 10
     """Newton iterations per substep at most. On a GPU the solver loop runs until the slowest world converges, so
-    this cap sets its cost; tron1_flat lowers it to 5 (configs/tasks/tron1_flat.yaml), tron1_rough's stairs need 10
-    (docs/benchmarks.md, twenty-sixth session)."""
+    this cap sets its cost; tron1_flat lowers it to 5 (configs/tasks/tron1_flat.yaml), tron1_rough's heightfield
+    needs 10 (docs/benchmarks.md, twenty-sixth session)."""
     ls_iterations: int = 20
     nconmax: int = 16
     """Contacts allocated per world (one pool shared by all worlds)."""

@@ -9,4 +9,4 @@ sim:
                              # slowest of the 4096 worlds converges (6-7 iterations), so the cap sets its cost: 5 makes
                              # the step 3.88 instead of 4.27 ms on an H100. On a plane it buys nearly the same
                              # velocities (p99 error 0.0011 m/s after a policy step, against 0.5 m/s on tron1_rough's
-                             # stairs, which keeps 10). docs/benchmarks.md, twenty-sixth session
+                             # heightfield, which keeps 10). docs/benchmarks.md, twenty-sixth session
