@@ -13,7 +13,7 @@ import warp as wp
 
 import tron1_env
 from mujoco_reference import lowest_sole_corner
-from warp_state import warp_arrays
+from warp_state import restore, snapshot, warp_arrays
 from tron1_env.config import SimCfg
 from tron1_env.utils.config import ConfigError
 
@@ -303,11 +303,10 @@ def test_sensors_run_in_the_last_substep_only_with_the_same_results(env):
     for _ in range(5):  # a state with contacts, and a world with a foot in the air
         env.step(torch.randn(N, 8))
     arrays = warp_arrays(sim.data)
-    start = {name: array.clone() for name, array in arrays.items()}
+    start = snapshot(arrays)
     sim.step()
-    fast = {name: array.clone() for name, array in arrays.items()}
-    for name, array in arrays.items():
-        array.copy_(start[name])
+    fast = snapshot(arrays)
+    restore(arrays, start)
     with wp.ScopedDevice(sim.wp_device):  # the substeps as before: mj_step with every sensor, then the refresh
         for _ in range(env.cfg.sim.decimation):
             mjw.step(sim.model, sim.data)
@@ -331,14 +330,13 @@ def test_flat_solver_cap_buys_converged_velocities(env):
     try:
         for _ in range(8):
             env.step(torch.rand(N, 8, generator=generator) * 2 - 1)
-            start = {name: array.clone() for name, array in arrays.items()}
-            for iterations in (*qvel, None):  # None: back to the start, for the next env.step
-                for name, array in arrays.items():
-                    array.copy_(start[name])
-                if iterations is not None:
-                    sim.model.opt.iterations = iterations
-                    sim.step()
-                    qvel[iterations].append(sim.qvel.clone())
+            start = snapshot(arrays)
+            for iterations in qvel:
+                restore(arrays, start)
+                sim.model.opt.iterations = iterations
+                sim.step()
+                qvel[iterations].append(sim.qvel.clone())
+            restore(arrays, start)  # the next env.step goes on from the start
     finally:
         sim.model.opt.iterations = cap
     error = {iterations: (torch.cat(v) - torch.cat(qvel[50])).abs().max().item() for iterations, v in qvel.items()}

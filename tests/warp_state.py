@@ -16,3 +16,14 @@ def warp_arrays(data, prefix: str = "data") -> dict[str, torch.Tensor]:
         elif hasattr(value, "__dict__"):
             found.update(warp_arrays(value, f"{prefix}.{name}"))
     return found
+
+
+def snapshot(arrays: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Copies of the views of :func:`warp_arrays`, for :func:`restore`."""
+    return {name: array.clone() for name, array in arrays.items()}
+
+
+def restore(arrays: dict[str, torch.Tensor], saved: dict[str, torch.Tensor]) -> None:
+    """Write a :func:`snapshot` back into the simulation's arrays."""
+    for name, array in arrays.items():
+        array.copy_(saved[name])
