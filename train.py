@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from pathlib import Path
 
 from barlowwalk.cli import exit_on_config_error, train_parser
@@ -52,7 +53,8 @@ def resume_source(args):
     return args.config, checkpoint
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int | None:
+    started = time.monotonic()  # --time_limit counts from here: the env's build and compile are part of a chunk
     args = train_parser().parse_args(argv)
     with exit_on_config_error():
         from tron1_env.utils.config import ConfigError
@@ -62,7 +64,7 @@ def main(argv: list[str] | None = None) -> None:
         from barlowwalk import cli, cpu_run, distributed, recovery, run_config, validate
         from barlowwalk.resume import resume_command
         from barlowwalk.run_dir import CONFIG_FILE, new_run_dir
-        from barlowwalk.runner import BarlowRunner
+        from barlowwalk.runner import BarlowRunner, TimeLimitReached
 
         if args.init_from is not None and args.resume:
             raise ConfigError("--init_from starts a new run from a checkpoint's weights, --resume continues a run:"
@@ -119,18 +121,22 @@ def main(argv: list[str] | None = None) -> None:
         run_dir = distributed.share_from_main(run_dir)
         runner.set_log_dir(run_dir)
     end = runner.current_learning_iteration + run.train.max_iterations
+    if args.time_limit is not None:
+        runner.deadline = started + args.time_limit
     # Ctrl-C (or `timeout -s INT`) must reach us even when a shell started us in the background, which ignores SIGINT.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         runner.learn(run.train.max_iterations, init_at_random_ep_len=run.train.init_at_random_ep_len)
-    except KeyboardInterrupt:  # nothing is lost: keep the last completed iteration
+    except (KeyboardInterrupt, TimeLimitReached) as stop:  # nothing is lost: keep the last completed iteration
+        interrupted = isinstance(stop, KeyboardInterrupt)
         if main_process:
             checkpoint = run_dir / f"model_{runner.current_learning_iteration}.pt"
             runner.save(str(checkpoint))
             left = end - runner.current_learning_iteration - 1
-            print(f"\nInterrupted: saved {checkpoint}. To continue ({left} iterations left):\n"
+            reason = "Interrupted" if interrupted else f"Time limit of {args.time_limit:g} s reached"
+            print(f"\n{reason}: saved {checkpoint}. To continue ({left} iterations left):\n"
                   f"  {resume_command(__file__, args, run.task, run_dir, left)}")
-        return 130
+        return 130 if interrupted else 0
     except Exception as err:  # keep the last finite weights and say how to resume
         if not main_process or not recovery.save_after_failure(runner, run_dir, err):
             raise

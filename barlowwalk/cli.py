@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import math
 import sys
 
 CPU_NUM_ENVS = 64
@@ -62,7 +63,21 @@ def train_parser() -> argparse.ArgumentParser:
     parser.add_argument("--resume", action="store_true",
                         help="continue from a checkpoint (--load_run, --checkpoint) in a new run directory; its "
                         "config.yaml is the base config unless --config is given")
+    parser.add_argument("--time_limit", type=positive_seconds, metavar="SECONDS",
+                        help="stop after the first iteration that ends SECONDS after the start (a batch queue's or a "
+                        "lent machine's limit): save it, print the command that resumes, exit 0")
     return parser
+
+
+def positive_seconds(text: str) -> float:
+    """``--time_limit``'s value: a number of seconds above 0."""
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = math.nan
+    if not seconds > 0 or math.isinf(seconds):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds above 0, e.g. 400")
+    return seconds
 
 
 def play_parser() -> argparse.ArgumentParser:

@@ -12,12 +12,16 @@
   the models and the checkpoint have all loaded.
 - Under ``torchrun`` (rsl-rl's multi-GPU training, see :mod:`barlowwalk.distributed`) each rank's envs get the seed
   ``env.seed + RANK``, and on the CPU the process group uses gloo instead of rsl-rl's NCCL.
+- With a ``deadline`` (``train.py --time_limit``), ``learn`` raises :class:`TimeLimitReached` after the first
+  iteration that ends past it, so the caller can save that iteration and stop (under torchrun, rank 0's clock decides
+  for every rank, so that all stop after the same iteration).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from pathlib import Path
 
 import torch
@@ -31,6 +35,10 @@ from barlowwalk.logger import RunLogger
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
+class TimeLimitReached(Exception):
+    """``BarlowRunner.learn`` passed its ``deadline``; ``current_learning_iteration`` is the last completed one."""
+
+
 class BarlowRunner(OnPolicyRunner):
     """``OnPolicyRunner(env, train_cfg, log_dir, device)`` plus ``run_config``, the run's config tree (stored in
     every checkpoint)."""
@@ -41,6 +49,8 @@ class BarlowRunner(OnPolicyRunner):
         self.logger.__class__ = RunLogger
         self.logger.git_status_repos = [str(REPO_ROOT)]
         self.alg.update = self._finite_update(self.alg.update)
+        self.deadline: float | None = None  # time.monotonic() after which learn stops
+        self.logger.log = self._stop_at_deadline(self.logger.log)
 
     def _finite_update(self, update):
         """``alg.update`` that raises once its losses (host floats already) are NaN or inf: rsl-rl's sampler
@@ -56,6 +66,17 @@ class BarlowRunner(OnPolicyRunner):
             return losses
 
         return checked
+
+    def _stop_at_deadline(self, log):
+        """``logger.log``, which rsl-rl calls once per iteration after its update, then raises
+        :class:`TimeLimitReached` once the ``deadline`` has passed."""
+
+        def logged(**kwargs) -> None:
+            log(**kwargs)
+            if self.deadline is not None and distributed.share_from_main(time.monotonic() >= self.deadline):
+                raise TimeLimitReached(f"iteration {self.current_learning_iteration} ended past the time limit")
+
+        return logged
 
     @classmethod
     def build(cls, run, device: str) -> "BarlowRunner":

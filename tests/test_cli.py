@@ -235,6 +235,17 @@ def test_a_list_without_brackets_gets_one_error_that_shows_the_fix():
     assert str(err.value) == "'train.actor.hidden_dims' must be a list, got '64,32': write it in brackets, e.g. [64,32]."
 
 
+@pytest.mark.parametrize("value", ["0", "-5", "inf", "nan", "ten"])
+def test_a_bad_time_limit_is_refused_naming_the_flag(value, capsys):
+    from barlowwalk.cli import train_parser
+
+    with pytest.raises(SystemExit) as exit_info:
+        train_parser().parse_args(["--time_limit", value])
+    assert exit_info.value.code == 2
+    assert f"argument --time_limit: '{value}' is not a number of seconds above 0" in capsys.readouterr().err
+    assert train_parser().parse_args(["--time_limit", "400"]).time_limit == 400.0
+
+
 def test_cpu_run_defaults_give_way_to_flags_sets_and_saved_configs():
     from barlowwalk import cpu_run
     from barlowwalk.cli import train_parser
@@ -344,18 +355,23 @@ def test_play_policy_file_outside_a_run_directory(trained, tmp_path, capsys):
 
 def test_train_in_chunks_starts_from_a_checkpoint_file(trained, tmp_path):
     """A fresh machine with only a committed checkpoint (no run directory): START_FROM resumes it, with the config
-    the file holds, at the iteration after its own."""
+    the file holds, at the iteration after its own. A chunk of 1 s stops after its first iteration (the start takes
+    longer), saves it and exits 0 (train.py --time_limit)."""
     _, first_run, _ = trained
     policy = tmp_path / "policies" / "tron1_flat_barlow.pt"
     policy.parent.mkdir()
     shutil.copy(first_run / "model_1.pt", policy)
-    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "600", str(tmp_path / "runs"), "--max_iterations", "1"]
+    chunk = [str(REPO / "scripts" / "train_in_chunks.sh"), "1", str(tmp_path / "runs"), "--max_iterations", "5"]
     proc = subprocess.run(chunk, cwd=tmp_path, capture_output=True, text=True, timeout=900,
                           env={**os.environ, "START_FROM": str(policy)})
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert f"Resuming {policy} at iteration 2," in proc.stdout
     (run,) = (tmp_path / "runs" / "tron1_flat").iterdir()
-    assert (run / "model_2.pt").is_file() and yaml.safe_load((run / "config.yaml").read_text())["env"]["num_envs"] == 8
+    assert f"Time limit of 1 s reached: saved {run / 'model_2.pt'}. To continue (4 iterations left)" in proc.stdout
+    assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_2.pt"]
+    assert yaml.safe_load((run / "config.yaml").read_text())["env"]["num_envs"] == 8
+    usage = subprocess.run([*chunk[:1], "0.5", *chunk[2:]], cwd=tmp_path, capture_output=True, text=True)
+    assert usage.returncode == 2 and "SECONDS: a whole number above 0, got '0.5'" in usage.stderr
 
 
 def test_train_in_chunks_starts_a_new_run_from_init_from_weights(trained, tmp_path):
