@@ -71,7 +71,7 @@ env:
     graph_capture: true
     capture_torch: true
     capture_resets: true
-    compile_torch: false
+    compile_torch: cuda
   commands:
     resampling_time: 5.0
     lin_vel_x:
@@ -258,7 +258,7 @@ env:
       min_distance: 2.0
       up_fraction: 0.6
       down_fraction: 0.5
-      fall_moves_down: false
+      fall_moves_down: true
     commands:
       enabled: true
       lin_vel_x:
@@ -278,7 +278,7 @@ env:
       update_interval_s: null
 train:
   num_steps_per_env: 24
-  max_iterations: 600
+  max_iterations: 3000
   save_interval: 50
   seed: 1
   experiment_name: barlowwalk
