@@ -2,7 +2,8 @@
 
 A check that rsl-rl's gradient all-reduce covers every optimized parameter (synthetic env, in process), then one
 torchrun run of ``tests/distributed_train.py`` (``train.main`` that records each rank's final state) trains
-tron1_flat for 2 iterations with 8 envs per rank; its checkpoint then resumes in this (single) process.
+tron1_flat for 2 iterations with 8 envs per rank (with a ``--time_limit`` it does not reach, whose check after each
+iteration is a broadcast from rank 0); its checkpoint then resumes in this (single) process.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import torch
 REPO = Path(__file__).resolve().parents[1]
 NPROC = 2
 TRAIN_ARGS = ["--task", "tron1_flat", "--device", "cpu", "--num_envs", "8", "--max_iterations", "2",
-              "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1"]
+              "--set", "train.num_steps_per_env=8", "--set", "train.save_interval=1",
+              "--time_limit", "3600"]  # not reached: every iteration's deadline check is a collective of the ranks
 
 
 def test_rank_device_and_seed_under_torchrun(monkeypatch):
