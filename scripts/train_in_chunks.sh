@@ -51,7 +51,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 status=0
 timeout -s INT $((seconds + 60)) python train.py --time_limit "$seconds" --log_root "$log_root" "${start[@]}" "$@" \
   || status=$?
-# 0: the time limit or max_iterations ended the chunk; 124: the hang's SIGINT did (the last iteration was saved).
+# 0: the time limit or max_iterations ended the chunk; 124: the hang's SIGINT did (train.py then saves the last
+# iteration, though on the GPU that save was seen to be missing: docs/benchmarks.md, twenty-seventh session).
 (( status == 0 || status == 124 )) || exit "$status"
 if [[ -n "${COPY_TO:-}" || -n "${PACK_TO:-}" ]]; then
   last=$(python -c "import sys; from barlowwalk.run_dir import find_checkpoint, find_run
