@@ -36,14 +36,12 @@ previous = env.episode_sum_table.clone()
 def accumulate(env) -> None:
     # The step's terms are the change of the running episode sums; an env that ended this step was reset (sums 0),
     # so it and every env past its first episode are left out.
-    global previous
-    done = env.reset_buf.bool()
-    keep = alive & ~done
+    keep = alive & ~env.reset_buf.bool()
     sums[keep] += (env.episode_sum_table - previous)[keep]
     life[keep] += 1
     speed[keep] += env.base_lin_vel[keep, 0]
     alive.copy_(keep)
-    previous = env.episode_sum_table.clone()
+    previous.copy_(env.episode_sum_table)
 
 
 stats = rollout(env, policy, int(env.max_episode_length), on_step=accumulate)
