@@ -5,7 +5,8 @@
 The fixed-level evaluation's setup (barlowwalk.terrain_eval: 20 s at 0.5 m/s, randomization, pushes and noise on),
 on rough / stairs_up / stairs_down at levels 3 and 6. Over the steps of every env's first episode it sums each
 term's reward (weight * dt * term, as in training) and prints, per cell, each term per second of life, the
-first-episode fall rate and the mean forward speed in the base frame. Dev box CPU: 64 envs per cell, about 4 minutes.
+first-episode fall rate and the mean forward speed in the base frame. Dev box CPU: 64 envs per cell, about 8 minutes
+(measured beside another evaluation on the 2 cores).
 """
 
 import sys
