@@ -162,7 +162,7 @@ env:
     type: heightfield
     tile_size: 8.0
     num_levels: 10
-    num_cols: 12
+    num_cols: 10
     border: 5.0
     horizontal_scale: 0.05
     vertical_scale: 0.005
@@ -177,8 +177,8 @@ env:
     - 1.0
     - 1.0
     - 1.0
-    - 1.0
-    - 1.0
+    - 3.0
+    - 3.0
     - 1.0
     seed: 0
     max_geom_size: 8.0
