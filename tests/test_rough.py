@@ -79,7 +79,7 @@ def test_registered_with_the_full_setup(env):
     assert cfg.domain_rand.enabled and cfg.push.enabled and cfg.observations.noise.enabled
     dr = cfg.domain_rand
     assert (dr.link_mass_scale, dr.payload_mass) == ([0.8, 1.2], [-1, 3])
-    assert (dr.friction, dr.restitution) == ([0.2, 1.25], [0, 0.5])  # PhysX's average with the ground's 0
+    assert (dr.friction, dr.restitution) == ([0.6, 1.125], [0, 0.5])  # PhysX's averages with the ground's 1 and 0
     assert cfg.curriculum.terrain.rule == "commanded_distance"
     assert (dr.kp_scale, dr.kd_scale, dr.motor_strength) == ([0.9, 1.1], [0.9, 1.1], [0.8, 1.2])
     assert dr.base_com_offset == [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]

@@ -41,7 +41,8 @@ domain_rand:                 # Table V; a range set to null switches that quanti
   link_mass_scale: [0.8, 1.2]
   payload_mass: [-1.0, 3.0]
   base_com_offset: [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
-  friction: [0.2, 1.25]
+  friction: [0.6, 1.125]     # Table V's [0.2, 1.25] is the foot's in PhysX, which averages it with the ground's 1.0;
+                             # MuJoCo takes the foot's alone (priority): docs/domain_randomization.md
   restitution: [0.0, 0.5]    # Table V's [0, 1] is the foot's in PhysX, which averages it with the ground's 0 (and
                              # ignores it below 0.5 m/s); MuJoCo applies it to every touchdown: docs/rough_curriculum.md
   kp_scale: [0.9, 1.1]
