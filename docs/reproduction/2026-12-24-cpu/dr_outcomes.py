@@ -2,6 +2,7 @@
 set beside the Table V values it drew for that episode.
 
     PYTHONPATH=. python docs/reproduction/2026-12-24-cpu/dr_outcomes.py CHECKPOINT [ENVS_PER_CELL] [TYPE:LEVEL ...]
+        [env.KEY=VALUE ...]
 
 The cells default to level 6 of both stairs types. Each env walks one 20 s episode forward at 0.5 m/s with
 randomization, pushes and observation noise on, as in ``barlowwalk.terrain_eval``, and succeeds as there. For each
@@ -38,11 +39,13 @@ def drawn_values(dr) -> dict[str, torch.Tensor]:
 def main() -> None:
     checkpoint = sys.argv[1]
     per_cell = int(sys.argv[2]) if len(sys.argv) > 2 else 128
-    specs = sys.argv[3:] or ["stairs_up:6", "stairs_down:6"]
+    sets = [a for a in sys.argv[3:] if "=" in a]  # config overrides, as train.py's --set
+    specs = [a for a in sys.argv[3:] if "=" not in a] or ["stairs_up:6", "stairs_down:6"]
     cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
     types = list(dict.fromkeys(t for t, _ in cells))
     levels = sorted({level for _, level in cells})
-    loaded = load_policy(checkpoint, "cpu", per_cell * len(types) * len(levels), overrides=eval_overrides(0.5))
+    loaded = load_policy(checkpoint, "cpu", per_cell * len(types) * len(levels), overrides=eval_overrides(0.5),
+                         sets=sets)
     env = loaded.env
     assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
     env.place_on_tiles(assignment.levels, assignment.cols)
@@ -51,7 +54,7 @@ def main() -> None:
     required = SUCCESS_FRACTION * 0.5 * env.max_episode_length * env.dt
     success = (~stats["first_fell"] & (stats["first_distance"] >= required)).float()
 
-    print(f"{checkpoint}: success by the third of each Table V draw, {per_cell} envs per cell\n")
+    print(f"{checkpoint} {' '.join(sets)}: success by the third of each Table V draw, {per_cell} envs per cell\n")
     for c, (terrain_type, level) in enumerate(assignment.cells):
         if (terrain_type, level) not in cells:
             continue
