@@ -132,6 +132,14 @@ class TileExits:
         self.exited |= first_episode & (offset >= self.half_tile)
 
 
+def first_episode_success(stats: dict[str, torch.Tensor], speed: float, duration: float) -> tuple[torch.Tensor, float]:
+    """``([N] bool, required distance in m)``: which envs of a :func:`~barlowwalk.evaluate.rollout` succeeded, i.e.
+    had no fall in their first episode of ``duration`` s and ended it at least ``SUCCESS_FRACTION`` of the distance
+    commanded at ``speed`` (m/s) from their start."""
+    required = SUCCESS_FRACTION * abs(speed) * duration
+    return ~stats["first_fell"] & (stats["first_distance"] >= required), required
+
+
 def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_steps: int | None = None) -> list[dict]:
     """Place the envs (``env.place_on_tiles``), run one episode of ``policy`` and measure every cell.
 
@@ -151,9 +159,7 @@ def evaluate_cells(env, policy, assignment: CellAssignment, speed: float, num_st
     exits = TileExits(env)
     stats = rollout(env, policy, steps, on_step=exits)
     episode_steps = min(steps, int(env.max_episode_length))
-    duration = episode_steps * env.dt
-    required = SUCCESS_FRACTION * abs(speed) * duration
-    success = ~stats["first_fell"] & (stats["first_distance"] >= required)
+    success, required = first_episode_success(stats, speed, episode_steps * env.dt)
 
     k, ids = len(assignment.cells), assignment.cell_ids
 

@@ -19,7 +19,7 @@ import torch
 
 from barlowwalk.evaluate import rollout
 from barlowwalk.loading import load_policy
-from barlowwalk.terrain_eval import SUCCESS_FRACTION, assign_cells, eval_overrides
+from barlowwalk.terrain_eval import DEFAULT_SPEED, assign_cells, eval_overrides, first_episode_success
 
 
 def drawn_values(dr) -> dict[str, torch.Tensor]:
@@ -44,15 +44,15 @@ def main() -> None:
     cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
     types = list(dict.fromkeys(t for t, _ in cells))
     levels = sorted({level for _, level in cells})
-    loaded = load_policy(checkpoint, "cpu", per_cell * len(types) * len(levels), overrides=eval_overrides(0.5),
-                         sets=sets)
+    num_envs = per_cell * len(types) * len(levels)
+    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED), sets=sets)
     env = loaded.env
     assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
     env.place_on_tiles(assignment.levels, assignment.cols)
     values = {name: v.clone() for name, v in drawn_values(env.domain_rand).items()}
     stats = rollout(env, loaded.policy, int(env.max_episode_length))
-    required = SUCCESS_FRACTION * 0.5 * env.max_episode_length * env.dt
-    success = (~stats["first_fell"] & (stats["first_distance"] >= required)).float()
+    success, _ = first_episode_success(stats, DEFAULT_SPEED, env.max_episode_length * env.dt)
+    success = success.float()
 
     print(f"{checkpoint} {' '.join(sets)}: success by the third of each Table V draw, {per_cell} envs per cell\n")
     for c, (terrain_type, level) in enumerate(assignment.cells):
