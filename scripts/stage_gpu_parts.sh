@@ -58,14 +58,20 @@ if [[ -z "${NO_KERNEL_CACHE:-}" ]]; then
   WARP_CACHE_PATH="${WARP_CACHE_PATH:-/tmp/warpcache}" PYTHONPATH="$root" python scripts/cuda_kernel_cache.py \
     --set env.termination.body_contact=sensors --tar "$last/warpcache_sensors.tgz"
 fi
-if (( $(du -cb "$last" | tail -1 | cut -f1) > room )); then  # the caches go one part earlier: stage.sh unpacks
-  caches=.whl/q$((pieces + 1)) last=.whl/q$((pieces + 2))       # them when the last part installs the wheels
-  mv "$caches" "$last" && mkdir "$caches" && mv "$last"/warpcache*.tgz "$caches"/
-  cp scripts/device_stage.sh "$caches/stage.sh"
-  while (( $(du -cb "$last" | tail -1 | cut -f1) > room )); do  # then the largest wheels, until the last part fits:
-    wheel=$(ls -S "$last"/*.whl | head -1)                       # the install waits for the last part, staged last
-    [[ "$(du -cb "$caches" "$wheel" | tail -1 | cut -f1)" -le "$room" ]] || break
-    mv "$wheel" "$caches"/
+fits() { (( $(du -cb "$@" | tail -1 | cut -f1) <= room )); }
+if ! fits "$last"; then  # the caches go one part earlier (stage.sh unpacks them when the last part installs the
+  n=$((pieces + 1))      # wheels), then the largest wheels, first fit, into as many parts before the last as they need
+  spill=.whl/q$n last=.whl/q$((n + 1))
+  mv "$spill" "$last" && mkdir "$spill" && mv "$last"/warpcache*.tgz "$spill"/
+  cp scripts/device_stage.sh "$spill/stage.sh"
+  while ! fits "$last"; do
+    wheel=$(ls -S "$last" | grep '\.whl$' | head -1)
+    if ! fits "$spill" "$last/$wheel"; then
+      [[ -n "$(ls "$spill" | grep -v stage.sh)" ]] || { echo "$wheel and the working tree exceed a transfer" >&2; exit 1; }
+      n=$((n + 1)) && spill=.whl/q$n && mv "$last" .whl/q$((n + 1)) && last=.whl/q$((n + 1))
+      mkdir "$spill" && cp scripts/device_stage.sh "$spill/stage.sh"
+    fi
+    mv "$last/$wheel" "$spill"/
   done
 fi
 for part in .whl/q*; do
