@@ -219,8 +219,8 @@ env:
     - - -0.05
       - 0.05
     friction:
-    - 0.2
-    - 1.25
+    - 0.6
+    - 1.125
     restitution:
     - 0.0
     - 0.5
@@ -278,7 +278,7 @@ env:
       update_interval_s: null
 train:
   num_steps_per_env: 24
-  max_iterations: 3000
+  max_iterations: 1754
   save_interval: 50
   seed: 1
   experiment_name: barlowwalk
