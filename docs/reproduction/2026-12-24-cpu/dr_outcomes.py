@@ -6,9 +6,10 @@ set beside the Table V values it drew for that episode.
 
 The cells default to level 6 of both stairs types. Each env walks one 20 s episode forward at 0.5 m/s with
 randomization, pushes and observation noise on, as in ``barlowwalk.terrain_eval``, and succeeds as there. For each
-quantity the script prints the success rate of the envs in the lower, middle and upper third of its draws, per cell.
+quantity the script prints the success rate of the envs in the lower, middle and upper third of its draws, per cell,
+and after the slash the share of them that fell (the rest of the failures walked less than the required distance).
 Vector quantities are reduced to one number per env first: the mean link-mass scale, the mean of the eight
-motor strengths, and so on. A throwaway probe (twenty-ninth session), not a test.
+motor strengths, and so on. A throwaway probe (twenty-ninth session; the falls since the thirty-first), not a test.
 """
 
 from __future__ import annotations
@@ -52,15 +53,15 @@ def main() -> None:
     values = {name: v.clone() for name, v in drawn_values(env.domain_rand).items()}
     stats = rollout(env, loaded.policy, int(env.max_episode_length))
     success, _ = first_episode_success(stats, DEFAULT_SPEED, env.max_episode_length * env.dt)
-    success = success.float()
+    success, fell = success.float(), stats["first_fell"].float()
 
     print(f"{checkpoint} {' '.join(sets)}: success by the third of each Table V draw, {per_cell} envs per cell\n")
     for c, (terrain_type, level) in enumerate(assignment.cells):
         if (terrain_type, level) not in cells:
             continue
         in_cell = assignment.cell_ids == c
-        s = success[in_cell]
-        print(f"## {terrain_type}, level {level}: success {s.mean():.0%} of {int(in_cell.sum())}\n")
+        s, f = success[in_cell], fell[in_cell]
+        print(f"## {terrain_type}, level {level}: success {s.mean():.0%} / fell {f.mean():.0%} of {int(in_cell.sum())}\n")
         print("| quantity | range drawn | lower third | middle third | upper third |")
         print("|---|---|---|---|---|")
         for name, v in values.items():
@@ -68,8 +69,8 @@ def main() -> None:
             if float(v.max() - v.min()) == 0.0:
                 continue
             low, high = torch.quantile(v, torch.tensor([1 / 3, 2 / 3]))
-            thirds = [s[v <= low], s[(v > low) & (v <= high)], s[v > high]]
-            rates = " | ".join(f"{t.mean():.0%} ({len(t)})" for t in thirds)
+            thirds = [v <= low, (v > low) & (v <= high), v > high]
+            rates = " | ".join(f"{s[t].mean():.0%} / {f[t].mean():.0%} ({int(t.sum())})" for t in thirds)
             print(f"| {name} | {v.min():.3g} - {v.max():.3g} | {rates} |")
         print()
 
