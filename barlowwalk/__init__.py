@@ -12,6 +12,7 @@
 - :mod:`barlowwalk.terrain_eval`, :mod:`barlowwalk.tracking`, :mod:`barlowwalk.latent`, :mod:`barlowwalk.reproduce`:
   the paper's evaluation figures (success per terrain type and level, tracking after a command, latent t-SNE; all
   at once), see ``docs/reproduction.md``
+- :mod:`barlowwalk.terrain_compare`: two fixed-level evaluations by the rule that decides a rough policy's commit
 - :mod:`barlowwalk.exporting`: export metadata (joint order, gains, scales, ...) and the ONNX-vs-torch check
 - :mod:`barlowwalk.video`: offscreen MuJoCo video of one robot
 - :mod:`barlowwalk.sim2sim`: an exported policy in plain MuJoCo from the exported files alone (docs/deploy.md)
