@@ -15,7 +15,7 @@
 # config.yaml and its TensorBoard events flat into DIR.
 # PACK_TO=FILE.tgz (one file, for a machine that returns only a few, e.g. $OUT/control.tgz): after the chunk, pack
 # the config.yaml and events of every run of the task under LOG_ROOT (the chunks' joined curves) and the newest
-# run's latest model_<it>.pt into FILE, paths relative to LOG_ROOT.
+# run's latest model_<it>.pt into FILE, paths relative to LOG_ROOT (scripts/pack_run.sh).
 # UNPACK_FROM=FILE.tgz (an earlier chunk's PACK_TO, carried to a fresh machine when the last one was taken back):
 # where LOG_ROOT holds no run of the task yet, unpack FILE into LOG_ROOT first; the chunk then resumes its newest run
 # (before START_FROM and INIT_FROM), and the curves stay joined.
@@ -54,18 +54,11 @@ timeout -s INT $((seconds + 60)) python train.py --time_limit "$seconds" --log_r
 # 0: the time limit or max_iterations ended the chunk; 124: the hang's SIGINT did (train.py then saves the last
 # iteration, though on the GPU that save was seen to be missing: docs/benchmarks.md, twenty-seventh session).
 (( status == 0 || status == 124 )) || exit "$status"
-if [[ -n "${COPY_TO:-}" || -n "${PACK_TO:-}" ]]; then
+if [[ -n "${COPY_TO:-}" ]]; then
   last=$(python -c "import sys; from barlowwalk.run_dir import find_checkpoint, find_run
 print(find_checkpoint(find_run(sys.argv[1], sys.argv[2])).resolve())" "$log_root" "$task")
-fi
-if [[ -n "${COPY_TO:-}" ]]; then
   mkdir -p "$COPY_TO"
   cp "$last" "$(dirname "$last")"/config.yaml "$(dirname "$last")"/events.out.tfevents.* "$COPY_TO"/
   echo "Copied $last, its config and events to $COPY_TO"
 fi
-if [[ -n "${PACK_TO:-}" ]]; then
-  mkdir -p "$(dirname "$PACK_TO")"
-  (cd "$log_root" && tar czf "$PACK_TO" "$task"/*/config.yaml "$task"/*/events.out.tfevents.* \
-    "$(realpath --relative-to=. "$last")")
-  echo "Packed $last and the configs and events of every $task run under $log_root into $PACK_TO"
-fi
+[[ -z "${PACK_TO:-}" ]] || bash scripts/pack_run.sh "$log_root" "$task" "$PACK_TO"

@@ -1,8 +1,8 @@
 """End to end through the real command line: ``train.py`` and ``play.py`` as subprocesses, on the CPU.
 
-Six subprocesses in all (each pays Python + warp start-up): train, resume, play (+ export, + video when the
-machine can render), a bad ``--set`` and two chunks of scripts/train_in_chunks.sh. The rest are in-process checks
-of the same config machinery.
+Subprocesses (each pays Python + warp start-up): train, resume, play (+ export, + video when the machine can render),
+a bad ``--set``, chunks of scripts/train_in_chunks.sh and a detached one (scripts/train_detached.sh). The rest are
+in-process checks of the same config machinery.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import tarfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ import yaml
 from repo_scripts import REPO, load_script
 
 # 0.4 s episodes: the second episode of every env (the first, cut short at random, is not logged) ends in 2 iterations.
+CHECKPOINT_NAME = re.compile(r"model_(\d+)\.pt$")
 TRAIN_ARGS = ["--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "2", "--set", "train.save_interval=1",
               "--set", "env.episode_length_s=0.4"]
 
@@ -421,3 +423,40 @@ def test_train_in_chunks_resumes_the_newest_run(tmp_path):
     fresh_runs = sorted((tmp_path / "fresh" / "tron1_flat").iterdir())
     assert len(fresh_runs) == 3 and (fresh_runs[-1] / "model_2.pt").is_file()
     assert sorted(read_curves(fresh_runs)["collection_time"]) == [0, 1, 2]
+
+
+def test_train_detached_runs_on_between_calls_and_packs_while_training(tmp_path):
+    """scripts/train_detached.sh: ``start`` returns at once with the chunk training in its own session; ``wait``
+    packs a checkpoint while it trains (exit 0), and once the chunk's time limit has ended it, packs the last one and
+    exits with the chunk's status. The pack resumes like a chunk's PACK_TO."""
+    script = str(REPO / "scripts" / "train_detached.sh")
+
+    def detached(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([script, *args], cwd=tmp_path, capture_output=True, text=True, timeout=900)
+
+    started = detached("start", "runs", "45", *TRAIN_ARGS[:4], "--max_iterations", "100000",
+                       "--set", "train.save_interval=1", "--set", "env.episode_length_s=0.4")
+    assert started.returncode == 0 and "Training detached" in started.stdout, started.stderr
+    assert "already runs" in detached("start", "runs", "45", "--task", "tron1_flat").stderr
+    runs = tmp_path / "runs" / "tron1_flat"
+    deadline = time.monotonic() + 600
+    while not list(runs.glob("*/model_*.pt")) and time.monotonic() < deadline:
+        time.sleep(1)
+    during = detached("wait", "runs", "1", "out/mid.tgz")
+    assert during.returncode == 0 and "Still training after 1 s" in during.stdout, during.stdout + during.stderr
+    with tarfile.open(tmp_path / "out" / "mid.tgz") as packed:
+        assert sum(CHECKPOINT_NAME.search(m) is not None for m in packed.getnames()) == 1
+    ended = detached("wait", "runs", "600", "out/end.tgz")
+    assert ended.returncode == 0 and "The training has ended with status 0" in ended.stdout, ended.stdout
+    log = (tmp_path / "out" / "detached.log").read_text()
+    (run,) = runs.iterdir()
+    last = max(int(CHECKPOINT_NAME.search(p.name).group(1)) for p in run.glob("model_*.pt"))
+    assert f"Time limit of 45 s reached: saved {run / f'model_{last}.pt'}" in log
+    with tarfile.open(tmp_path / "out" / "end.tgz") as packed:
+        assert f"tron1_flat/{run.name}/model_{last}.pt" in packed.getnames()
+    resumed = subprocess.run([str(REPO / "scripts" / "train_in_chunks.sh"), "600", "fresh", "--task", "tron1_flat",
+                              "--max_iterations", "1"], cwd=tmp_path, capture_output=True, text=True, timeout=900,
+                             env={**os.environ, "UNPACK_FROM": "out/end.tgz"})
+    assert resumed.returncode == 0 and f"at iteration {last + 1}," in resumed.stdout, resumed.stderr[-3000:]
+    assert detached("wait", "nothing", "1", "out/x.tgz").returncode == 1
+    assert detached("wait", "runs", "1.5", "out/x.tgz").returncode == 2
