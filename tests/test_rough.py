@@ -251,6 +251,44 @@ def test_command_curriculum_widens_with_good_tracking(env):
         env.last_episode_sums[k].copy_(v)
 
 
+def test_forward_only_types_draw_forward_speeds_there_only(env, flat_pair):
+    """``commands.forward_only_types``: the envs on those types' columns get |vx| (the same speeds, forward), the
+    others the whole range; names outside the terrain's types, or a plane, are errors naming the key."""
+    assert tron1_env.load_cfg("tron1_rough").commands.forward_only_types == []
+    assert env.forward_only_cols is None
+    commands = env.commands.clone()
+    try:
+        env.cfg.commands.forward_only_types = ["stairs_up", "stairs_down"]
+        env.forward_only_cols = env._forward_only_cols()
+        types = [env.terrain_curriculum.column_types[c] for c in env.terrain_curriculum.cols.tolist()]
+        on_stairs = torch.tensor([t.startswith("stairs") for t in types])
+        drawn = []
+        for _ in range(200):
+            env._resample_commands(torch.ones(N, dtype=torch.bool))
+            drawn.append(env.commands[:, 0].clone())
+        vx = torch.stack(drawn)
+        assert (vx[:, on_stairs] >= 0).all() and (vx[:, ~on_stairs] < -0.1).any(dim=0).all()
+        # the same speeds: |vx| is uniform on [0, 0.5] where it is not zeroed (standing, or below min_norm)
+        moving = vx[:, on_stairs][vx[:, on_stairs] > 0.1]
+        assert moving.max() <= 0.5 and moving.mean().item() == pytest.approx(0.3, abs=0.03)
+        kept = env.commands.clone()
+        env._resample_commands(torch.zeros(N, dtype=torch.bool))  # a mask of none keeps every command
+        torch.testing.assert_close(env.commands, kept)
+        env.cfg.commands.forward_only_types = ["stairs"]
+        with pytest.raises(ConfigError, match=r"forward_only_types': unknown terrain type\(s\) \['stairs'\]"):
+            env._forward_only_cols()
+    finally:
+        env.cfg.commands.forward_only_types = []
+        env.forward_only_cols = None
+        env.commands.copy_(commands)
+    flat_pair.cfg.commands.forward_only_types = ["rough"]
+    try:
+        with pytest.raises(ConfigError, match="needs a heightfield terrain"):
+            flat_pair._forward_only_cols()
+    finally:
+        flat_pair.cfg.commands.forward_only_types = []
+
+
 def test_curricula_continue_from_a_checkpoint(env, tmp_path):
     """A resumed run continues the terrain levels and command ranges of its checkpoint (rsl-rl resumes only the
     learner): saved by ``BarlowRunner.save``, restored by ``load``, every env restarting on its restored tile."""

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import torch
 
-from tron1_env.config import EnvCfg
+from tron1_env.config import CommandsCfg, EnvCfg
 from tron1_env.curriculum import CommandCurriculum, CurriculumCfg, TerrainCurriculum
 from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, PushCfg, Pusher
 from tron1_env.legged_robot import LeggedRobot
@@ -22,9 +22,19 @@ from tron1_env.utils.math import quat_yaw
 
 
 @dataclass
+class RoughCommandsCfg(CommandsCfg):
+    forward_only_types: list[str] = field(default_factory=list)
+    """Terrain types whose envs draw forward speeds only: a drawn ``vx`` keeps its size and loses its sign, so the
+    robots there face the way they walk, as the fixed-level evaluation's do. Empty (the default): every env draws
+    from the whole range. A blind policy climbs level-6 stairs forward, not backward (docs/rough_curriculum.md,
+    section 31)."""
+
+
+@dataclass
 class RoughEnvCfg(EnvCfg):
     """:class:`EnvCfg` plus domain randomization, pushes and curricula; the terrain is a heightfield grid."""
 
+    commands: RoughCommandsCfg = field(default_factory=RoughCommandsCfg)
     terrain: TerrainCfg = field(default_factory=lambda: TerrainCfg(type="heightfield"))
     domain_rand: DomainRandCfg = field(default_factory=DomainRandCfg)
     push: PushCfg = field(default_factory=PushCfg)
@@ -58,6 +68,7 @@ class LeggedRobotRough(LeggedRobot):
                 self.generator,
             )
             self.env_origins.copy_(self.terrain_curriculum.env_origins())
+        self.forward_only_cols = self._forward_only_cols()
         self.command_curriculum = None
         commands = cfg.curriculum.commands
         if commands.enabled:
@@ -124,6 +135,26 @@ class LeggedRobotRough(LeggedRobot):
         if self.terrain_curriculum is not None:
             qpos[:, 0:2] = self.terrain_curriculum.spawn_xy()
         return qpos, qvel
+
+    def _forward_only_cols(self) -> torch.Tensor | None:
+        """[C] bool: the terrain columns of ``commands.forward_only_types``; None when there are none."""
+        names = self.cfg.commands.forward_only_types
+        if not names:
+            return None
+        if self.terrain_curriculum is None:
+            raise ConfigError("'commands.forward_only_types' needs a heightfield terrain ('terrain.type: heightfield').")
+        types = self.cfg.terrain.types
+        unknown = [name for name in names if name not in types]
+        if unknown:
+            raise ConfigError(f"'commands.forward_only_types': unknown terrain type(s) {unknown}; "
+                              f"the terrain's types: {list(types)}.")
+        return torch.tensor([t in names for t in self.terrain_curriculum.column_types], device=self.device)
+
+    def _resample_commands(self, mask: torch.Tensor) -> None:
+        super()._resample_commands(mask)
+        if self.forward_only_cols is not None:
+            forward = mask & self.forward_only_cols[self.terrain_curriculum.cols]
+            self.commands[:, 0] = torch.where(forward, self.commands[:, 0].abs(), self.commands[:, 0])
 
     def _command_ranges(self) -> tuple[torch.Tensor, torch.Tensor]:
         if self.command_curriculum is None:
