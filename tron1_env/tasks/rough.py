@@ -2,8 +2,9 @@
 
 The terrain curriculum over the heightfield grid, the command curriculum, domain randomization (Table V) and
 pushes, wired into :class:`LeggedRobot` through its hooks (``_per_world_fields``, ``_pre_physics_step``,
-``_before_reset``, ``_after_reset``, ``_command_ranges``, ``_initial_state``, ``_episode_log``). Observations,
-rewards and terminations are the base class's, so every algorithm trains on it unchanged.
+``_before_reset``, ``_after_reset``, ``_command_ranges``, ``_resample_commands``, ``_initial_state``,
+``_episode_log``). Observations, rewards and terminations are the base class's, so every algorithm trains on it
+unchanged.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from tron1_env.utils.math import quat_yaw
 
 @dataclass
 class RoughCommandsCfg(CommandsCfg):
+    """:class:`CommandsCfg` plus the terrain types whose robots walk forward only."""
+
     forward_only_types: list[str] = field(default_factory=list)
     """Terrain types whose envs draw forward speeds only: a drawn ``vx`` keeps its size and loses its sign, so the
     robots there face the way they walk, as the fixed-level evaluation's do. Empty (the default): every env draws
@@ -142,7 +145,8 @@ class LeggedRobotRough(LeggedRobot):
         if not names:
             return None
         if self.terrain_curriculum is None:
-            raise ConfigError("'commands.forward_only_types' needs a heightfield terrain ('terrain.type: heightfield').")
+            raise ConfigError("'commands.forward_only_types' needs a heightfield terrain "
+                              "('terrain.type: heightfield').")
         types = self.cfg.terrain.types
         unknown = [name for name in names if name not in types]
         if unknown:
