@@ -3,12 +3,15 @@ runs started in the same second), and the runs and checkpoints in them.
 
 A run directory holds ``config.yaml`` (the resolved run config), TensorBoard event files, ``model_<it>.pt``
 checkpoints, ``git/`` (the code state rsl-rl records) and, after ``play.py``, ``exported/``.
+
+    python -m barlowwalk.run_dir LOG_ROOT TASK    # prints the latest checkpoint of the task's newest run (for scripts)
 """
 
 from __future__ import annotations
 
 import itertools
 import re
+import sys
 from datetime import datetime
 from pathlib import Path
 
@@ -86,3 +89,18 @@ def find_checkpoint(run_dir: Path, checkpoint: int | None = None) -> Path:
     if checkpoint not in found:
         raise ConfigError(f"{run_dir} has no model_{checkpoint}.pt. Checkpoints: {', '.join(map(str, found))}.")
     return found[checkpoint]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the absolute path of the latest checkpoint of the newest run of TASK under LOG_ROOT."""
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 2:
+        sys.exit("usage: python -m barlowwalk.run_dir LOG_ROOT TASK")
+    try:
+        print(find_checkpoint(find_run(argv[0], argv[1])).resolve())
+    except ConfigError as error:
+        sys.exit(str(error))
+
+
+if __name__ == "__main__":
+    main()

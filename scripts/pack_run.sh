@@ -13,8 +13,7 @@ if (( $# != 3 )); then
 fi
 log_root=$(realpath "$1") task=$2 file=$(realpath -m "$3")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-last=$(python -c "import sys; from barlowwalk.run_dir import find_checkpoint, find_run
-print(find_checkpoint(find_run(sys.argv[1], sys.argv[2])).resolve())" "$log_root" "$task")
+last=$(python -m barlowwalk.run_dir "$log_root" "$task")
 mkdir -p "$(dirname "$file")"
 status=0
 (cd "$log_root" && tar czf "$file" --warning=no-file-changed "$task"/*/config.yaml "$task"/*/events.out.tfevents.* \

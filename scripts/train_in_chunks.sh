@@ -55,8 +55,7 @@ timeout -s INT $((seconds + 60)) python train.py --time_limit "$seconds" --log_r
 # iteration, though on the GPU that save was seen to be missing: docs/benchmarks.md, twenty-seventh session).
 (( status == 0 || status == 124 )) || exit "$status"
 if [[ -n "${COPY_TO:-}" ]]; then
-  last=$(python -c "import sys; from barlowwalk.run_dir import find_checkpoint, find_run
-print(find_checkpoint(find_run(sys.argv[1], sys.argv[2])).resolve())" "$log_root" "$task")
+  last=$(python -m barlowwalk.run_dir "$log_root" "$task")
   mkdir -p "$COPY_TO"
   cp "$last" "$(dirname "$last")"/config.yaml "$(dirname "$last")"/events.out.tfevents.* "$COPY_TO"/
   echo "Copied $last, its config and events to $COPY_TO"

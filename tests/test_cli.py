@@ -23,10 +23,10 @@ import pytest
 import torch
 import yaml
 
+from barlowwalk.run_dir import CHECKPOINT, checkpoints
 from repo_scripts import REPO, load_script
 
 # 0.4 s episodes: the second episode of every env (the first, cut short at random, is not logged) ends in 2 iterations.
-CHECKPOINT_NAME = re.compile(r"model_(\d+)\.pt$")
 TRAIN_ARGS = ["--task", "tron1_flat", "--num_envs", "8", "--max_iterations", "2", "--set", "train.save_interval=1",
               "--set", "env.episode_length_s=0.4"]
 
@@ -445,12 +445,12 @@ def test_train_detached_runs_on_between_calls_and_packs_while_training(tmp_path)
     during = detached("wait", "runs", "1", "out/mid.tgz")
     assert during.returncode == 0 and "Still training after 1 s" in during.stdout, during.stdout + during.stderr
     with tarfile.open(tmp_path / "out" / "mid.tgz") as packed:
-        assert sum(CHECKPOINT_NAME.search(m) is not None for m in packed.getnames()) == 1
+        assert sum(CHECKPOINT.match(Path(m).name) is not None for m in packed.getnames()) == 1
     ended = detached("wait", "runs", "600", "out/end.tgz")
     assert ended.returncode == 0 and "The training has ended with status 0" in ended.stdout, ended.stdout
     log = (tmp_path / "out" / "detached.log").read_text()
     (run,) = runs.iterdir()
-    last = max(int(CHECKPOINT_NAME.search(p.name).group(1)) for p in run.glob("model_*.pt"))
+    last = max(checkpoints(run))
     assert f"Time limit of 45 s reached: saved {run / f'model_{last}.pt'}" in log
     with tarfile.open(tmp_path / "out" / "end.tgz") as packed:
         assert f"tron1_flat/{run.name}/model_{last}.pt" in packed.getnames()
