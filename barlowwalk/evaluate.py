@@ -24,7 +24,7 @@ TRACKING_WINDOW = 50
 def command_overrides(command: Sequence[float], cfg=None) -> dict[str, object]:
     """Env-config overrides (dotted keys, for ``tron1_env.make`` or ``--set env.``) that give every episode the
     command ``(vx, vy, yaw_rate)``. Given the env config ``cfg``, also switch off its command curriculum if it has
-    one (it would widen the ranges)."""
+    one (it would widen the ranges) and its forward-only terrain types (they would turn a backward command)."""
     vx, vy, wz = (float(c) for c in command)
     overrides: dict[str, object] = {
         "commands.lin_vel_x": [vx, vx],
@@ -35,6 +35,8 @@ def command_overrides(command: Sequence[float], cfg=None) -> dict[str, object]:
     }
     if hasattr(getattr(cfg, "curriculum", None), "commands"):
         overrides["curriculum.commands.enabled"] = False
+    if getattr(getattr(cfg, "commands", None), "forward_only_types", None):
+        overrides["commands.forward_only_types"] = []
     return overrides
 
 

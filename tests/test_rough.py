@@ -252,21 +252,25 @@ def test_command_curriculum_widens_with_good_tracking(env):
 
 
 def test_forward_only_types_draw_forward_speeds_there_only(env, flat_pair):
-    """``commands.forward_only_types``: the envs on those types' columns get |vx| (the same speeds, forward), the
-    others the whole range; names outside the terrain's types, or a plane, are errors naming the key."""
-    assert tron1_env.load_cfg("tron1_rough").commands.forward_only_types == []
-    assert env.forward_only_cols is None
-    commands = env.commands.clone()
-    try:
-        env.cfg.commands.forward_only_types = ["stairs_up", "stairs_down"]
-        env.forward_only_cols = env._forward_only_cols()
-        types = [env.terrain_curriculum.column_types[c] for c in env.terrain_curriculum.cols.tolist()]
-        on_stairs = torch.tensor([t.startswith("stairs") for t in types])
+    """``commands.forward_only_types`` (tron1_rough: both stairs types): the envs on those types' columns get |vx|
+    (the same speeds, forward), the others the whole range; ``[]`` gives every env the whole range; names outside
+    the terrain's types are errors naming the key; on a plane no env stands on a type, so nothing changes."""
+    assert tron1_env.load_cfg("tron1_rough").commands.forward_only_types == ["stairs_up", "stairs_down"]
+    types = [env.terrain_curriculum.column_types[c] for c in env.terrain_curriculum.cols.tolist()]
+    on_stairs = torch.tensor([t.startswith("stairs") for t in types])
+    assert on_stairs.any() and (~on_stairs).any()
+
+    def draw_vx() -> torch.Tensor:
+        """[200, N] forward commands of 200 resamplings of every env."""
         drawn = []
         for _ in range(200):
             env._resample_commands(torch.ones(N, dtype=torch.bool))
             drawn.append(env.commands[:, 0].clone())
-        vx = torch.stack(drawn)
+        return torch.stack(drawn)
+
+    commands = env.commands.clone()
+    try:
+        vx = draw_vx()
         assert (vx[:, on_stairs] >= 0).all() and (vx[:, ~on_stairs] < -0.1).any(dim=0).all()
         # the same speeds: |vx| is uniform on [0, 0.5] where it is not zeroed (standing, or below min_norm)
         moving = vx[:, on_stairs][vx[:, on_stairs] > 0.1]
@@ -274,19 +278,32 @@ def test_forward_only_types_draw_forward_speeds_there_only(env, flat_pair):
         kept = env.commands.clone()
         env._resample_commands(torch.zeros(N, dtype=torch.bool))  # a mask of none keeps every command
         torch.testing.assert_close(env.commands, kept)
+        env.cfg.commands.forward_only_types = []
+        env.forward_only_cols = env._forward_only_cols()
+        assert env.forward_only_cols is None
+        assert (draw_vx()[:, on_stairs] < -0.1).any(dim=0).all()
         env.cfg.commands.forward_only_types = ["stairs"]
         with pytest.raises(ConfigError, match=r"forward_only_types': unknown terrain type\(s\) \['stairs'\]"):
             env._forward_only_cols()
     finally:
-        env.cfg.commands.forward_only_types = []
-        env.forward_only_cols = None
+        env.cfg.commands.forward_only_types = ["stairs_up", "stairs_down"]
+        env.forward_only_cols = env._forward_only_cols()
         env.commands.copy_(commands)
-    flat_pair.cfg.commands.forward_only_types = ["rough"]
-    try:
-        with pytest.raises(ConfigError, match="needs a heightfield terrain"):
-            flat_pair._forward_only_cols()
-    finally:
-        flat_pair.cfg.commands.forward_only_types = []
+    assert flat_pair.cfg.commands.forward_only_types == ["stairs_up", "stairs_down"]
+    assert flat_pair.forward_only_cols is None
+
+
+def test_command_overrides_fix_the_command_on_forward_only_types():
+    """An evaluation's fixed command holds on the stairs too: ``command_overrides`` of a tron1_rough config switches
+    off its forward-only types (they would turn ``-0.5`` into ``0.5``) and its command curriculum; a config without
+    those keys gets neither."""
+    from barlowwalk.evaluate import command_overrides
+
+    rough = command_overrides([-0.5, 0.0, 0.0], tron1_env.load_cfg("tron1_rough"))
+    assert rough["commands.lin_vel_x"] == [-0.5, -0.5]
+    assert rough["commands.forward_only_types"] == [] and rough["curriculum.commands.enabled"] is False
+    flat = command_overrides([-0.5, 0.0, 0.0], tron1_env.load_cfg("tron1_flat"))
+    assert "commands.forward_only_types" not in flat and "curriculum.commands.enabled" not in flat
 
 
 def test_curricula_continue_from_a_checkpoint(env, tmp_path):

@@ -20,7 +20,9 @@ commands:                    # the starting ranges; the command curriculum widen
   lin_vel_x: [-0.5, 0.5]
   lin_vel_y: [-0.3, 0.3]
   ang_vel_yaw: [-0.5, 0.5]
-  forward_only_types: []     # e.g. [stairs_up, stairs_down]: forward speeds only there (docs/rough_curriculum.md, 31)
+  forward_only_types: [stairs_up, stairs_down]  # forward speeds only there ([] for the whole range everywhere):
+                             # the robots climb and descend the stairs facing them, as the evaluation's do
+                             # (docs/rough_curriculum.md, sections 31 and 33)
 
 curriculum:
   terrain:

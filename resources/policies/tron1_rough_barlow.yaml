@@ -85,6 +85,9 @@ env:
     - 0.5
     standing_fraction: 0.1
     min_norm: 0.1
+    forward_only_types:
+    - stairs_up
+    - stairs_down
   gait:
     frequency: 1.25
     stance_ratio: 0.55
@@ -278,7 +281,7 @@ env:
       update_interval_s: null
 train:
   num_steps_per_env: 24
-  max_iterations: 1754
+  max_iterations: 6000
   save_interval: 50
   seed: 1
   experiment_name: barlowwalk

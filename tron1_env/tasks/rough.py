@@ -28,9 +28,10 @@ class RoughCommandsCfg(CommandsCfg):
 
     forward_only_types: list[str] = field(default_factory=list)
     """Terrain types whose envs draw forward speeds only: a drawn ``vx`` keeps its size and loses its sign, so the
-    robots there face the way they walk, as the fixed-level evaluation's do. Empty (the default): every env draws
-    from the whole range. A blind policy climbs level-6 stairs forward, not backward (docs/rough_curriculum.md,
-    section 31)."""
+    robots there face the way they walk, as the fixed-level evaluation's do. Empty (the dataclass default, kept by
+    tasks without stairs): every env draws from the whole range. tron1_rough lists both stairs types: a blind policy
+    climbs level-6 stairs forward, not backward, and trained so it passes many more of them (docs/rough_curriculum.md,
+    sections 31 and 33); its policy is then not taught to walk backward on stairs."""
 
 
 @dataclass
@@ -140,18 +141,16 @@ class LeggedRobotRough(LeggedRobot):
         return qpos, qvel
 
     def _forward_only_cols(self) -> torch.Tensor | None:
-        """[C] bool: the terrain columns of ``commands.forward_only_types``; None when there are none."""
+        """[C] bool: the terrain columns of ``commands.forward_only_types``; None when no column has those types (none
+        listed, or a plane: no env stands on a terrain type)."""
         names = self.cfg.commands.forward_only_types
-        if not names:
-            return None
-        if self.terrain_curriculum is None:
-            raise ConfigError("'commands.forward_only_types' needs a heightfield terrain "
-                              "('terrain.type: heightfield').")
         types = self.cfg.terrain.types
         unknown = [name for name in names if name not in types]
         if unknown:
             raise ConfigError(f"'commands.forward_only_types': unknown terrain type(s) {unknown}; "
                               f"the terrain's types: {list(types)}.")
+        if not names or self.terrain_curriculum is None:
+            return None
         return torch.tensor([t in names for t in self.terrain_curriculum.column_types], device=self.device)
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
