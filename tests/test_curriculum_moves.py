@@ -10,7 +10,8 @@ from eval_fixtures import SMALL_TERRAIN_SETS, TRAINED_FLAT
 from repo_scripts import load_script
 
 SHORT_EPISODES = ["env.episode_length_s=2.0", "env.curriculum.terrain.min_distance=0.3",
-                  "env.curriculum.terrain.max_init_level=2", "env.commands.resampling_time=1.0"]
+                  "env.curriculum.terrain.max_init_level=2", "env.commands.resampling_time=1.0",
+                  "env.commands.forward_only_types=[]"]  # backward on stairs too: some episodes fall short
 
 
 @pytest.fixture(scope="module")

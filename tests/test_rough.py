@@ -18,6 +18,7 @@ from mujoco_reference import lowest_sole_corner
 from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, Pusher, PushCfg
 from tron1_env.domain_rand import dampratio_to_solref, restitution_to_dampratio
 from tron1_env.legged_robot import ground_probe_offsets
+from tron1_env.terrain import TERRAIN_TYPES
 from tron1_env.utils.config import ConfigError
 from tron1_env.utils.math import quat_from_yaw
 
@@ -253,8 +254,9 @@ def test_command_curriculum_widens_with_good_tracking(env):
 
 def test_forward_only_types_draw_forward_speeds_there_only(env, flat_pair):
     """``commands.forward_only_types`` (tron1_rough: both stairs types): the envs on those types' columns get |vx|
-    (the same speeds, forward), the others the whole range; ``[]`` gives every env the whole range; names outside
-    the terrain's types are errors naming the key; on a plane no env stands on a type, so nothing changes."""
+    (the same speeds, forward), the others the whole range; ``[]``, or types the grid lacks, give every env the whole
+    range; unregistered names are errors naming the key; on a plane no env stands on a type, so nothing changes.
+    (tests/test_sphere_soles.py builds tron1_rough on a grid of rough tiles only, with the default list.)"""
     assert tron1_env.load_cfg("tron1_rough").commands.forward_only_types == ["stairs_up", "stairs_down"]
     types = [env.terrain_curriculum.column_types[c] for c in env.terrain_curriculum.cols.tolist()]
     on_stairs = torch.tensor([t.startswith("stairs") for t in types])
@@ -282,8 +284,11 @@ def test_forward_only_types_draw_forward_speeds_there_only(env, flat_pair):
         env.forward_only_cols = env._forward_only_cols()
         assert env.forward_only_cols is None
         assert (draw_vx()[:, on_stairs] < -0.1).any(dim=0).all()
+        env.cfg.commands.forward_only_types = ["flat"]  # registered, and on none of this grid's columns
+        assert "flat" in TERRAIN_TYPES and "flat" not in env.cfg.terrain.types and env._forward_only_cols() is None
         env.cfg.commands.forward_only_types = ["stairs"]
-        with pytest.raises(ConfigError, match=r"forward_only_types': unknown terrain type\(s\) \['stairs'\]"):
+        with pytest.raises(ConfigError, match=r"forward_only_types': unknown terrain type\(s\) \['stairs'\]; "
+                                              r"the registered types: \[.*'stairs_up'"):
             env._forward_only_cols()
     finally:
         env.cfg.commands.forward_only_types = ["stairs_up", "stairs_down"]

@@ -17,7 +17,7 @@ from tron1_env.config import CommandsCfg, EnvCfg
 from tron1_env.curriculum import CommandCurriculum, CurriculumCfg, TerrainCurriculum
 from tron1_env.domain_rand import DomainRandCfg, DomainRandomizer, PushCfg, Pusher
 from tron1_env.legged_robot import LeggedRobot
-from tron1_env.terrain import TerrainCfg
+from tron1_env.terrain import TERRAIN_TYPES, TerrainCfg
 from tron1_env.utils.config import ConfigError
 from tron1_env.utils.math import quat_yaw
 
@@ -141,17 +141,18 @@ class LeggedRobotRough(LeggedRobot):
         return qpos, qvel
 
     def _forward_only_cols(self) -> torch.Tensor | None:
-        """[C] bool: the terrain columns of ``commands.forward_only_types``; None when no column has those types (none
-        listed, or a plane: no env stands on a terrain type)."""
+        """[C] bool: the terrain columns of ``commands.forward_only_types``; None when no column has one of those types
+        (none listed, a grid without them, or a plane). Names must be registered terrain types (``TERRAIN_TYPES``), so
+        that a task with its own ``terrain.types`` keeps tron1_rough's list and a misspelt name is an error."""
         names = self.cfg.commands.forward_only_types
-        types = self.cfg.terrain.types
-        unknown = [name for name in names if name not in types]
+        unknown = [name for name in names if name not in TERRAIN_TYPES]
         if unknown:
             raise ConfigError(f"'commands.forward_only_types': unknown terrain type(s) {unknown}; "
-                              f"the terrain's types: {list(types)}.")
-        if not names or self.terrain_curriculum is None:
+                              f"the registered types: {sorted(TERRAIN_TYPES)}.")
+        if self.terrain_curriculum is None:
             return None
-        return torch.tensor([t in names for t in self.terrain_curriculum.column_types], device=self.device)
+        cols = torch.tensor([t in names for t in self.terrain_curriculum.column_types], device=self.device)
+        return cols if bool(cols.any()) else None
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
         super()._resample_commands(mask)
