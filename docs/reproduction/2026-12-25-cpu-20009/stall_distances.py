@@ -3,10 +3,11 @@ distance of every env binned for the three outcomes (success, fall, short: no fa
 distance).
 
     PYTHONPATH=. python docs/reproduction/2026-12-25-cpu-20009/stall_distances.py CHECKPOINT [ENVS_PER_CELL] [TYPE:LEVEL ...]
+        [speed=S]
 
-Cells default to level 6 of both stairs types; each env walks one 20 s episode forward at 0.5 m/s with
-randomization, pushes and noise on, as in ``barlowwalk.terrain_eval``. A throwaway probe (thirty-third session), not a
-test.
+Cells default to level 6 of both stairs types; each env walks one 20 s episode forward at 0.5 m/s (or S) with
+randomization, pushes and noise on, as in ``barlowwalk.terrain_eval``; success is judged against the bar's distance,
+that of 0.5 m/s, whatever the command. A throwaway probe (thirty-third session), not a test.
 """
 
 from __future__ import annotations
@@ -25,11 +26,12 @@ BINS = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 100.0]
 def main() -> None:
     checkpoint = sys.argv[1]
     per_cell = int(sys.argv[2]) if len(sys.argv) > 2 else 128
-    specs = sys.argv[3:] or ["stairs_up:6", "stairs_down:6"]
+    speed = next((float(a.split("=")[1]) for a in sys.argv[3:] if a.startswith("speed=")), DEFAULT_SPEED)
+    specs = [a for a in sys.argv[3:] if not a.startswith("speed=")] or ["stairs_up:6", "stairs_down:6"]
     cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
     types = list(dict.fromkeys(t for t, _ in cells))
     levels = sorted({level for _, level in cells})
-    loaded = load_policy(checkpoint, "cpu", per_cell * len(types) * len(levels), overrides=eval_overrides(DEFAULT_SPEED))
+    loaded = load_policy(checkpoint, "cpu", per_cell * len(types) * len(levels), overrides=eval_overrides(speed))
     env = loaded.env
     assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
     env.place_on_tiles(assignment.levels, assignment.cols)
@@ -40,8 +42,8 @@ def main() -> None:
     outcomes = {"success": success, "fell": fell, "short": ~success & ~fell}
     edges = torch.tensor(BINS)
     labels = [f"{a:g}-{b:g} m" if b < 100 else f">= {a:g} m" for a, b in zip(BINS[:-1], BINS[1:])]
-    print(f"{checkpoint}: first-episode distance from the start by outcome, {per_cell} envs per cell "
-          f"(required {required:.2f} m)\n")
+    print(f"{checkpoint}: first-episode distance from the start by outcome, {per_cell} envs per cell, forward at "
+          f"{speed} m/s (required {required:.2f} m)\n")
     for c, (terrain_type, level) in enumerate(assignment.cells):
         if (terrain_type, level) not in cells:
             continue
