@@ -20,8 +20,11 @@ root="$(git rev-parse --show-toplevel)"
 cd "$root"
 notes="${DEVICE_NOTES:-../shared/device}"
 transfer_limit=$((64 * 1024 * 1024 - 2 * 1000 * 1000))  # less a margin for files written before the transfer
-tree=$(git ls-files -co --exclude-standard -z | du -cb --files0-from=- | tail -1 | cut -f1)
-room=$((transfer_limit - tree - $(stat -c %s scripts/device_stage.sh) - 4096))  # stage.sh, the checksum, the count
+# packs/ (a run's pack from an earlier call, carried to a fresh machine: docs/rough_curriculum.md) is not counted;
+# PACKS_MB (default 8) of each transfer are kept for it instead, so a part still fits beside a pack
+tree=$(git ls-files -co --exclude-standard -z -- ':!packs' | du -cb --files0-from=- | tail -1 | cut -f1)
+packs=$((${PACKS_MB:-8} * 1000 * 1000))
+room=$((transfer_limit - tree - packs - $(stat -c %s scripts/device_stage.sh) - 4096))  # stage.sh, checksum, count
 if (( room < 1000000 )); then
   echo "the working tree ($tree bytes) leaves under 1 MB of a transfer for the wheels: make it smaller" >&2
   exit 1

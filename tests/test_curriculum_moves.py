@@ -11,7 +11,7 @@ from repo_scripts import load_script
 
 SHORT_EPISODES = ["env.episode_length_s=2.0", "env.curriculum.terrain.min_distance=0.3",
                   "env.curriculum.terrain.max_init_level=2", "env.commands.resampling_time=1.0",
-                  "env.commands.forward_only_types=[]"]  # backward on stairs too: some episodes fall short
+                  "env.commands.forward_only_types=[]"]  # backward stairs walks too: some end short of the rule
 
 
 @pytest.fixture(scope="module")
