@@ -18,15 +18,13 @@ usage() { echo "usage: $0 start LOG_ROOT SECONDS [train.py options] | wait LOG_R
 verb=$1 log_root=$(realpath -m "$2") seconds=$3
 shift 3
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "$here/run_args.sh"
 log="$log_root/detached.log" rc="$log_root/detached.rc" pid="$log_root/detached.pid" task_file="$log_root/detached.task"
 case "$verb" in
   start)
     [[ ! -f "$pid" || -f "$rc" ]] || ! kill -0 "$(cat "$pid")" 2> /dev/null \
       || { echo "a detached training already runs under $log_root (pid $(cat "$pid"))" >&2; exit 1; }
-    task=tron1_flat
-    for ((i = 1; i <= $#; i++)); do
-      [[ "${!i}" == --task ]] && { j=$((i + 1)); task=${!j}; }
-    done
+    task=$(task_of "$@")
     mkdir -p "$log_root" && rm -f "$rc" && echo "$task" > "$task_file"
     LOG="$log" RC="$rc" setsid bash -c 'bash "$0" "$@" > "$LOG" 2>&1; echo $? > "$RC"' "$here/train_in_chunks.sh" \
       "$seconds" "$log_root" "$@" < /dev/null > /dev/null 2>&1 &  # holding no pipe of the caller, which returns now
@@ -41,7 +39,7 @@ case "$verb" in
       sleep 2
     done
     sleep 1  # the status file is written just after the process ends
-    if compgen -G "$log_root/$(cat "$task_file")/*/model_*.pt" > /dev/null; then
+    if has_checkpoint "$log_root" "$(cat "$task_file")"; then
       bash "$here/pack_run.sh" "$log_root" "$(cat "$task_file")" "$1"
     else
       echo "Nothing to pack yet: no checkpoint under $log_root"

@@ -29,11 +29,9 @@ shift 2
 [[ -n "${COPY_TO:-}" ]] && COPY_TO=$(realpath -m "$COPY_TO")
 [[ -n "${PACK_TO:-}" ]] && PACK_TO=$(realpath -m "$PACK_TO")
 [[ -n "${UNPACK_FROM:-}" ]] && UNPACK_FROM=$(realpath "$UNPACK_FROM")
-task=tron1_flat
-for ((i = 1; i <= $#; i++)); do
-  [[ "${!i}" == --task ]] && { j=$((i + 1)); task=${!j}; }
-done
-has_run() { compgen -G "$log_root/$task/*/model_*.pt" > /dev/null; }  # a run of the task with a checkpoint
+source "$(dirname "${BASH_SOURCE[0]}")/run_args.sh"
+task=$(task_of "$@")
+has_run() { has_checkpoint "$log_root" "$task"; }
 if [[ -n "${UNPACK_FROM:-}" ]] && ! has_run; then
   mkdir -p "$log_root"
   tar xzf "$UNPACK_FROM" -C "$log_root"
