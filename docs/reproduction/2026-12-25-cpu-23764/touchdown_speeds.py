@@ -3,7 +3,8 @@ each sole in the step before each of its touchdowns (``LeggedRobot.first_contact
 paper's Isaac Gym ran, does not bounce contacts slower than its bounce threshold (0.5 m/s in legged_gym); MuJoCo
 contacts here bounce at every touchdown with the restitution drawn (docs/domain_randomization.md).
 
-    PYTHONPATH=. python docs/reproduction/2026-12-25-cpu-23764/touchdown_speeds.py CHECKPOINT [ENVS_PER_CELL] [TYPE:LEVEL ...]
+    PYTHONPATH=. python docs/reproduction/2026-12-25-cpu-23764/touchdown_speeds.py CHECKPOINT [ENVS_PER_CELL]
+        [TYPE:LEVEL ...]
 
 Cells default to level 6 of both stairs types; every env walks one 20 s episode forward at 0.5 m/s with randomization,
 pushes and noise on, as in ``barlowwalk.terrain_eval``. The speed is the sole centre's, at the end of the policy step
@@ -30,7 +31,8 @@ def main() -> None:
     cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
     types = list(dict.fromkeys(t for t, _ in cells))
     levels = sorted({level for _, level in cells})
-    loaded = load_policy(checkpoint, "cpu", per_cell * len(types) * len(levels), overrides=eval_overrides(DEFAULT_SPEED))
+    num_envs = per_cell * len(types) * len(levels)
+    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED))
     env = loaded.env
     assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
     env.place_on_tiles(assignment.levels, assignment.cols)
