@@ -546,6 +546,50 @@ def test_restitution_maps_to_the_measured_rebound():
     assert restitution_to_dampratio(torch.tensor([0.0, 1.0]), 0.02).tolist() == pytest.approx([1.0, 0.02])
 
 
+def test_restitution_bounce_steps_bounce_fast_touchdowns_and_rest_in_stance():
+    """PhysX's bounce rule (``domain_rand.restitution_bounce_steps``): a sole's contact has the restitution drawn for
+    the first K steps after a touchdown faster than ``bounce_threshold``, and the nominal contact in stance and after
+    a slow touchdown."""
+    pair = tron1_env.make("tron1_rough", num_envs=2, device="cpu", **{"terrain.type": "plane", "push.enabled": False},
+                          **only("restitution"), **QUIET, **STIFF, **{"domain_rand.restitution": [0.9, 0.9],
+                                                                     "domain_rand.restitution_bounce_steps": 3})
+    dr = pair.domain_rand
+    solref = pair.sim.model_views["geom_solref"]
+    nominal, drawn = dr.nominal_solref, dr.drawn_solref[0]
+    assert dr.gates_restitution and drawn[0, 0] > 10 * nominal[0, 0]  # e = 0.9: a long, weakly damped contact
+    assert dr.foot_of_geom.tolist() == [0] * 4 + [1] * 4
+
+    def bouncy(env: int) -> list[bool]:  # per foot, from the model's own solref
+        per_geom = solref[env, dr.foot_geoms, 0] > 2 * nominal[:, 0]
+        return [bool(per_geom[dr.foot_of_geom == foot].all()) for foot in range(2)]
+
+    for _ in range(30):  # the stiff robots settle standing: both soles rest
+        pair.step(torch.zeros(2, 8))
+    assert pair.contacts.all() and (dr.contact_steps > 3).all() and bouncy(0) == bouncy(1) == [False, False]
+    pair.sim.qpos[:, 2] += 0.15  # dropped from 15 cm: the soles land at ~1.7 m/s, and their contacts bounce
+    pair.sim.qvel.zero_()
+    landings = []
+    for _ in range(15):
+        pair.step(torch.zeros(2, 8))
+        landings.append(bool(pair.contacts[0].all()) and bouncy(0) == [True, True])
+    assert any(landings), landings
+
+    # The state machine on its own: foot 0 of env 0 comes down fast, foot 1 slowly; env 1 has just restarted.
+    dr.contact_steps.zero_()
+    dr.bouncing.zero_()
+    no_contact, vz = torch.zeros(2, 2, dtype=torch.bool), torch.tensor([[-1.2, -0.3], [-1.2, -1.2]])
+    restart = torch.tensor([False, True])
+    dr.gate_restitution(no_contact, vz, restart)
+    assert bouncy(0) == [True, False] and bouncy(1) == [False, False]
+    for step in range(1, 6):  # touchdown: the fast foot bounces for 3 steps of contact, then rests
+        dr.gate_restitution(torch.ones(2, 2, dtype=torch.bool), torch.zeros(2, 2), torch.zeros(2, dtype=torch.bool))
+        assert bouncy(0) == [step <= 3, False], step
+    torch.testing.assert_close(solref[0, dr.foot_geoms], nominal)
+
+    with pytest.raises(ConfigError, match=r"restitution_bounce_steps' must be a whole number"):
+        DomainRandCfg(restitution_bounce_steps=0)
+
+
 def test_pushes_kick_the_base_on_each_envs_clock():
     pusher = Pusher(PushCfg(interval_s=0.1, max_vel_xy=0.5), dt=0.02, generator=torch.Generator().manual_seed(0))
     qvel = torch.zeros(4, 14)

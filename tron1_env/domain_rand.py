@@ -71,11 +71,26 @@ class DomainRandCfg:
     The other quantities are drawn at every reset either way."""
     min_dampratio: float = 0.02
     """Lower clip of the damping ratio that restitution maps to (e = 1 -> 0.02, a measured rebound of ~0.92)."""
+    restitution_bounce_steps: int | None = None
+    """None: every contact of the feet has the restitution drawn for as long as it lasts (a MuJoCo contact has no
+    bounce rule), so a stance sole's contact stays under-damped too. K: PhysX's rule, approximately: a sole's contact
+    has it only for the first K policy steps after a touchdown that came down faster than ``bounce_threshold``, and
+    is the nominal (critically damped) contact otherwise: in stance, and after a slower touchdown
+    (:meth:`DomainRandomizer.gate_restitution`, docs/domain_randomization.md)."""
+    bounce_threshold: float = 0.5
+    """Downward sole speed (m/s) above which a touchdown bounces, with ``restitution_bounce_steps``: PhysX's
+    ``bounce_threshold_velocity`` in legged_gym."""
 
     def __post_init__(self) -> None:
         for name in ("link_mass_scale", "payload_mass", "friction", "restitution", "kp_scale", "kd_scale",
                      "motor_strength"):
             _check_range(getattr(self, name), f"domain_rand.{name}")
+        steps = self.restitution_bounce_steps
+        if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+            raise ConfigError("'domain_rand.restitution_bounce_steps' must be a whole number of policy steps >= 1 "
+                              f"(or null: the restitution on every contact), got {steps!r}.")
+        if self.bounce_threshold < 0:
+            raise ConfigError(f"'domain_rand.bounce_threshold' must be >= 0 (m/s), got {self.bounce_threshold}.")
         if self.base_com_offset is not None:
             if len(self.base_com_offset) != 3:
                 raise ConfigError("'domain_rand.base_com_offset' needs three ranges: x, y, z.")
@@ -123,6 +138,8 @@ class DomainRandomizer:
         sim: The simulation, built with :meth:`per_world_fields` among its per-world fields.
         base_body: Body id of the base (payload and CoM offset).
         generator: Torch generator on the sim's device (the env's, for reproducible runs).
+        foot_bodies: Body ids of the feet, in the order of the contacts that :meth:`gate_restitution` is given
+            (needed with ``restitution_bounce_steps`` only).
 
     Attributes (N = num_envs; quantities that are switched off keep their nominal values):
         mass_scale [N, nbody], payload [N] (kg), com_offset [N, 3] (m), friction [N], restitution [N],
@@ -130,7 +147,8 @@ class DomainRandomizer:
         resulting factors on the nominal PD gains.
     """
 
-    def __init__(self, cfg: DomainRandCfg, sim: Simulation, base_body: int, generator: torch.Generator) -> None:
+    def __init__(self, cfg: DomainRandCfg, sim: Simulation, base_body: int, generator: torch.Generator,
+                 foot_bodies: list[int] | None = None) -> None:
         self.cfg = cfg
         self.sim = sim
         self.base_body = base_body
@@ -143,6 +161,15 @@ class DomainRandomizer:
                 hint = suggest(name, geom_names)
                 raise ConfigError(f"'domain_rand.foot_geoms': the model has no geom '{name}'.{hint}")
         self.foot_geoms = torch.tensor([geom_names.index(g) for g in cfg.foot_geoms], device=dev)
+        self.gates_restitution = "restitution" in self.active and cfg.restitution_bounce_steps is not None
+        if self.gates_restitution:
+            bodies = [int(mjm.geom_bodyid[g]) for g in self.foot_geoms.tolist()]
+            if foot_bodies is None or any(b not in foot_bodies for b in bodies):
+                raise ConfigError("'domain_rand.restitution_bounce_steps' needs every geom of 'domain_rand.foot_geoms' "
+                                  f"on one of the robot's foot bodies {foot_bodies}; they are on bodies {bodies}.")
+            self.foot_of_geom = torch.tensor([foot_bodies.index(b) for b in bodies], device=dev)  # [G]
+            self.contact_steps = torch.zeros(n, len(foot_bodies), dtype=torch.long, device=dev)
+            self.bouncing = torch.zeros(n, len(foot_bodies), dtype=torch.bool, device=dev)
 
         def host(array) -> torch.Tensor:
             return torch.as_tensor(array, dtype=torch.float32, device=dev).clone()
@@ -160,6 +187,7 @@ class DomainRandomizer:
         self.com_offset = torch.zeros(n, 3, device=dev)
         self.friction = self.nominal_friction[0, 0].repeat(n)
         self.restitution = torch.zeros(n, device=dev)
+        self.drawn_solref = self.nominal_solref.repeat(n, 1, 1)  # [N, G, 2]: the restitution's, where it acts
         self.kp_scale = torch.ones(n, mjm.nu, device=dev)
         self.kd_scale = torch.ones(n, mjm.nu, device=dev)
         self.motor_strength = torch.ones(n, mjm.nu, device=dev)
@@ -246,7 +274,28 @@ class DomainRandomizer:
             friction[:, self.foot_geoms, 0] = self.friction.unsqueeze(1)
         if "restitution" in self.active:
             zeta = restitution_to_dampratio(self.restitution, self.cfg.min_dampratio)  # [N]
-            views["geom_solref"][:, self.foot_geoms] = dampratio_to_solref(zeta.unsqueeze(1), self.nominal_solref)
+            self.drawn_solref.copy_(dampratio_to_solref(zeta.unsqueeze(1), self.nominal_solref))
+            if not self.gates_restitution:  # else gate_restitution writes it, step by step
+                views["geom_solref"][:, self.foot_geoms] = self.drawn_solref
+
+    def gate_restitution(self, contacts: torch.Tensor, sole_vel_z: torch.Tensor, restart: torch.Tensor) -> None:
+        """PhysX's bounce rule for the next physics step (``restitution_bounce_steps`` = K): a foot that is not
+        touching and comes down faster than ``bounce_threshold`` gets the restitution drawn (its touchdown
+        bounces), keeps it for the first K policy steps of the contact, and gets the nominal contact otherwise.
+
+        Args:
+            contacts: [N, F] (bool) whether each foot touched at the end of the last policy step.
+            sole_vel_z: [N, F] vertical velocity of each sole then (m/s, up positive).
+            restart: [N] (bool) envs whose episode has just begun: their feet start afresh, not bouncing.
+        """
+        steps, bouncing = self.contact_steps, self.bouncing
+        steps.copy_(torch.where(contacts & ~restart.unsqueeze(1), steps + 1, torch.zeros_like(steps)))
+        approaching = -sole_vel_z > self.cfg.bounce_threshold
+        bouncing.copy_(torch.where(contacts, bouncing & (steps <= self.cfg.restitution_bounce_steps), approaching))
+        bouncing.masked_fill_(restart.unsqueeze(1), False)
+        per_geom = bouncing[:, self.foot_of_geom].unsqueeze(-1)  # [N, G, 1]
+        self.sim.model_views["geom_solref"][:, self.foot_geoms] = torch.where(
+            per_geom, self.drawn_solref, self.nominal_solref)
 
     def _uniform(self, bounds: list[float], shape: tuple[int, ...]) -> torch.Tensor:
         u = torch.rand(shape, device=self.sim.device, generator=self.generator)

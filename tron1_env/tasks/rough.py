@@ -63,7 +63,8 @@ class LeggedRobotRough(LeggedRobot):
         cfg = self.cfg
         self.nominal_kp = torch.tensor(cfg.robot.kp, device=self.device)
         self.nominal_kd = torch.tensor(cfg.robot.kd, device=self.device)
-        self.domain_rand = DomainRandomizer(cfg.domain_rand, self.sim, self.base_body, self.generator)
+        self.domain_rand = DomainRandomizer(cfg.domain_rand, self.sim, self.base_body, self.generator,
+                                            self.foot_bodies.tolist())
         self.pusher = Pusher(cfg.push, self.dt, self.generator) if cfg.push.enabled else None
         self.terrain_curriculum = None
         if self.terrain is not None:
@@ -103,6 +104,11 @@ class LeggedRobotRough(LeggedRobot):
 
     def _pre_physics_step(self) -> None:
         self._step_counter += 1
+        if self.domain_rand.gates_restitution:
+            # The feet's state at the end of the last step (none before the first: the nominal contact stays).
+            if hasattr(self, "feet_vel"):
+                restart = self.episode_length_buf == 0
+                self.domain_rand.gate_restitution(self.last_contacts, self.feet_vel[..., 2], restart)
         if self.pusher is not None:
             self.pusher.push(self.sim.qvel, self.episode_length_buf)
         if self.terrain_curriculum is not None:
