@@ -230,6 +230,7 @@ class LeggedRobot(VecEnv):
         self.commands = zeros(n, 3)
         self.feet_air_time = zeros(n, 2)
         self.last_contacts = zeros(n, 2, dtype=torch.bool)
+        self.feet_vel = zeros(n, 2, 3)  # the soles' velocity after the last step (_update_state); none moved yet
         self.blowup_buf = zeros(n, dtype=torch.bool)
         self.bad_action_buf = zeros(n, dtype=torch.bool)
         self.gait_offsets = torch.tensor(cfg.gait.offsets, device=dev)

@@ -104,11 +104,9 @@ class LeggedRobotRough(LeggedRobot):
 
     def _pre_physics_step(self) -> None:
         self._step_counter += 1
-        if self.domain_rand.gates_restitution:
-            # The feet's state at the end of the last step (none before the first: the nominal contact stays).
-            if hasattr(self, "feet_vel"):
-                restart = self.episode_length_buf == 0
-                self.domain_rand.gate_restitution(self.last_contacts, self.feet_vel[..., 2], restart)
+        if self.domain_rand.gates_restitution:  # from the feet's state at the end of the last step
+            restart = self.episode_length_buf == 0
+            self.domain_rand.gate_restitution(self.last_contacts, self.feet_vel[..., 2], restart)
         if self.pusher is not None:
             self.pusher.push(self.sim.qvel, self.episode_length_buf)
         if self.terrain_curriculum is not None:
