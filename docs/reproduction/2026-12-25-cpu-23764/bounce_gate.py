@@ -21,25 +21,16 @@ import sys
 import torch
 
 from barlowwalk.evaluate import rollout
-from barlowwalk.loading import load_policy
-from barlowwalk.terrain_eval import DEFAULT_SPEED, assign_cells, eval_overrides, first_episode_success
+from barlowwalk.terrain_eval import DEFAULT_SPEED, first_episode_success
+from cells import placed_cells
 
 BOUNCE_THRESHOLD = 0.5  # m/s, legged_gym's physx.bounce_threshold_velocity
 
 
 def main() -> None:
-    checkpoint = sys.argv[1]
-    per_cell = int(sys.argv[2]) if len(sys.argv) > 2 else 128
-    gate = next((int(a.split("=")[1]) for a in sys.argv[3:] if a.startswith("gate=")), 3)
-    specs = [a for a in sys.argv[3:] if not a.startswith("gate=")] or ["stairs_up:6", "stairs_down:6"]
-    cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
-    types = list(dict.fromkeys(t for t, _ in cells))
-    levels = sorted({level for _, level in cells})
-    num_envs = per_cell * len(types) * len(levels)
-    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED))
-    env = loaded.env
-    assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
-    env.place_on_tiles(assignment.levels, assignment.cols)
+    probe = placed_cells(sys.argv[1:], ("stairs_up:6", "stairs_down:6"))
+    env, assignment = probe.env, probe.assignment
+    gate = int(probe.options.get("gate", 3))
 
     dr, solref = env.domain_rand, env.sim.model_views["geom_solref"]
     drawn = solref[:, dr.foot_geoms].clone()  # [N, G, 2]: the first episode's draws
@@ -57,17 +48,16 @@ def main() -> None:
         bouncing = torch.where(contact, bouncing & (steps <= gate), approaching_fast)
         solref[:, dr.foot_geoms] = torch.where(bouncing[:, foot_of_geom].unsqueeze(-1), drawn, nominal)
 
-    stats = rollout(env, loaded.policy, int(env.max_episode_length), on_step=apply_gate if gate > 0 else None)
+    stats = rollout(env, probe.loaded.policy, int(env.max_episode_length), on_step=apply_gate if gate > 0 else None)
     success, required = first_episode_success(stats, DEFAULT_SPEED, env.max_episode_length * env.dt)
     fell = stats["first_fell"]
     rule = f"bounce for {gate} steps after a touchdown above {BOUNCE_THRESHOLD} m/s" if gate else "the env's own"
-    print(f"{checkpoint}: restitution {rule}, {per_cell} envs per cell (required {required:.2f} m)\n")
+    print(f"{probe.checkpoint}: restitution {rule}, {probe.per_cell} envs per cell (required {required:.2f} m)\n")
     print("| cell | success | fell | short |\n|---|---|---|---|")
-    for c, (terrain_type, level) in enumerate(assignment.cells):
-        if (terrain_type, level) in cells:
-            m = assignment.cell_ids == c
-            print(f"| {terrain_type} L{level} | {success[m].float().mean():.1%} | {fell[m].float().mean():.1%} | "
-                  f"{(~success & ~fell)[m].float().mean():.1%} |")
+    for c, terrain_type, level in probe.in_cells():
+        m = assignment.cell_ids == c
+        print(f"| {terrain_type} L{level} | {success[m].float().mean():.1%} | {fell[m].float().mean():.1%} | "
+              f"{(~success & ~fell)[m].float().mean():.1%} |")
 
 
 if __name__ == "__main__":

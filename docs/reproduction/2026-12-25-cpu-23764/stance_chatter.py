@@ -17,25 +17,15 @@ import sys
 import torch
 
 from barlowwalk.evaluate import rollout
-from barlowwalk.loading import load_policy
-from barlowwalk.terrain_eval import DEFAULT_SPEED, assign_cells, eval_overrides
+from cells import placed_cells
 
 STANCE_STEPS = 3  # or stance=K on the command line
 
 
 def main() -> None:
-    checkpoint = sys.argv[1]
-    per_cell = int(sys.argv[2]) if len(sys.argv) > 2 else 128
-    stance_steps = next((int(a.split("=")[1]) for a in sys.argv[3:] if a.startswith("stance=")), STANCE_STEPS)
-    specs = [a for a in sys.argv[3:] if not a.startswith("stance=")] or ["stairs_up:6", "rough:6"]
-    cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
-    types = list(dict.fromkeys(t for t, _ in cells))
-    levels = sorted({level for _, level in cells})
-    num_envs = per_cell * len(types) * len(levels)
-    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED))
-    env = loaded.env
-    assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
-    env.place_on_tiles(assignment.levels, assignment.cols)
+    probe = placed_cells(sys.argv[1:], ("stairs_up:6", "rough:6"))
+    env, assignment = probe.env, probe.assignment
+    stance_steps = int(probe.options.get("stance", STANCE_STEPS))
     restitution = env.domain_rand.restitution.clone()  # drawn at the placement's reset: the first episode's
     n = env.num_envs
     run = torch.zeros(n, 2)  # consecutive steps in contact
@@ -54,16 +44,14 @@ def main() -> None:
         lost.add_((take & ~contact).sum(1))
         run = torch.where(contact, run + 1, torch.zeros_like(run))
 
-    rollout(env, loaded.policy, int(env.max_episode_length), on_step=record)
+    rollout(env, probe.loaded.policy, int(env.max_episode_length), on_step=record)
     edges = torch.quantile(restitution, torch.tensor([1 / 3, 2 / 3]))
     third = torch.bucketize(restitution, edges)
-    print(f"{checkpoint}: soles in stance (in contact for >= {stance_steps} steps), by the third of the restitution "
-          f"draw (edges {edges[0]:.2f}, {edges[1]:.2f}), {per_cell} envs per cell\n")
+    print(f"{probe.checkpoint}: soles in stance (in contact for >= {stance_steps} steps), by the third of the "
+          f"restitution draw (edges {edges[0]:.2f}, {edges[1]:.2f}), {probe.per_cell} envs per cell\n")
     print("| cell | restitution third | envs | mean stance |vz| (m/s) | stance steps that lose contact |")
     print("|---|---|---|---|---|")
-    for c, (terrain_type, level) in enumerate(assignment.cells):
-        if (terrain_type, level) not in cells:
-            continue
+    for c, terrain_type, level in probe.in_cells():
         for t, name in enumerate(("lower", "middle", "upper")):
             m = (assignment.cell_ids == c) & (third == t)
             speed = (speed_sum[m].sum() / counted[m].sum().clamp(min=1)).item()

@@ -18,24 +18,14 @@ import sys
 import torch
 
 from barlowwalk.evaluate import rollout
-from barlowwalk.loading import load_policy
-from barlowwalk.terrain_eval import DEFAULT_SPEED, assign_cells, eval_overrides
+from cells import placed_cells
 
 BINS = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.75, 1.0, 1.5, 100.0]
 
 
 def main() -> None:
-    checkpoint = sys.argv[1]
-    per_cell = int(sys.argv[2]) if len(sys.argv) > 2 else 128
-    specs = sys.argv[3:] or ["stairs_up:6", "stairs_down:6"]
-    cells = [(s.split(":")[0], int(s.split(":")[1])) for s in specs]
-    types = list(dict.fromkeys(t for t, _ in cells))
-    levels = sorted({level for _, level in cells})
-    num_envs = per_cell * len(types) * len(levels)
-    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED))
-    env = loaded.env
-    assignment = assign_cells(env.terrain, types, levels, env.num_envs, env.device)
-    env.place_on_tiles(assignment.levels, assignment.cols)
+    probe = placed_cells(sys.argv[1:], ("stairs_up:6", "stairs_down:6"))
+    env, assignment = probe.env, probe.assignment
     cell_of_env = assignment.cell_ids.unsqueeze(1).expand(-1, 2)  # [N, 2]
     speeds, cell_ids = [], []
     previous = {"vz": torch.zeros(env.num_envs, 2)}
@@ -46,17 +36,15 @@ def main() -> None:
         cell_ids.append(cell_of_env[touchdown])
         previous["vz"] = env.feet_vel[..., 2].clone()
 
-    rollout(env, loaded.policy, int(env.max_episode_length), on_step=record)
+    rollout(env, probe.loaded.policy, int(env.max_episode_length), on_step=record)
     speed, cell = torch.cat(speeds), torch.cat(cell_ids)
     edges = torch.tensor(BINS)
     labels = [f"{a:g}-{b:g}" if b < 100 else f">= {a:g}" for a, b in zip(BINS[:-1], BINS[1:])]
-    print(f"{checkpoint}: downward sole speed before each touchdown (m/s), {per_cell} envs per cell, share of the "
-          f"touchdowns per bin\n")
+    print(f"{probe.checkpoint}: downward sole speed before each touchdown (m/s), {probe.per_cell} envs per cell, "
+          f"share of the touchdowns per bin\n")
     print("| cell | touchdowns | median | share > 0.5 m/s | " + " | ".join(labels) + " |")
     print("|---|---|---|---|" + "---|" * len(labels))
-    for c, (terrain_type, level) in enumerate(assignment.cells):
-        if (terrain_type, level) not in cells:
-            continue
+    for c, terrain_type, level in probe.in_cells():
         s = speed[cell == c]
         shares = torch.histogram(s.clamp(0.0, 99.0), bins=edges).hist / max(len(s), 1)
         print(f"| {terrain_type} L{level} | {len(s)} | {s.median():.2f} | {(s > 0.5).float().mean():.0%} | "
