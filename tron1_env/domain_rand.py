@@ -85,8 +85,8 @@ class DomainRandCfg:
         for name in ("link_mass_scale", "payload_mass", "friction", "restitution", "kp_scale", "kd_scale",
                      "motor_strength"):
             _check_range(getattr(self, name), f"domain_rand.{name}")
-        steps = self.restitution_bounce_steps
-        if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        steps = self.restitution_bounce_steps  # an int or None: the config's types are checked where it is read
+        if steps is not None and steps < 1:
             raise ConfigError("'domain_rand.restitution_bounce_steps' must be a whole number of policy steps >= 1 "
                               f"(or null: the restitution on every contact), got {steps!r}.")
         if self.bounce_threshold < 0:
