@@ -46,8 +46,10 @@ domain_rand:                 # Table V; a range set to null switches that quanti
   base_com_offset: [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
   friction: [0.6, 1.125]     # Table V's [0.2, 1.25] is the foot's in PhysX, which averages it with the ground's 1.0;
                              # MuJoCo takes the foot's alone (priority): docs/domain_randomization.md
-  restitution: [0.0, 0.5]    # Table V's [0, 1] is the foot's in PhysX, which averages it with the ground's 0 (and
-                             # ignores it below 0.5 m/s); MuJoCo applies it to every touchdown: docs/rough_curriculum.md
+  restitution: [0.0, 0.5]    # Table V's [0, 1] is the foot's in PhysX, which averages it with the ground's 0
+  restitution_bounce_steps: 3  # PhysX bounces only contacts approaching faster than 0.5 m/s: the drawn restitution
+                               # for a fast touchdown's first 3 policy steps, the nominal contact in stance
+                               # (docs/domain_randomization.md)
   kp_scale: [0.9, 1.1]
   kd_scale: [0.9, 1.1]
   motor_strength: [0.8, 1.2]

@@ -75,8 +75,8 @@ env:
   commands:
     resampling_time: 5.0
     lin_vel_x:
-    - -0.5
-    - 0.5
+    - -0.8
+    - 0.8
     lin_vel_y:
     - -0.3
     - 0.3
@@ -247,6 +247,8 @@ env:
     - foot_R_3
     mass_resampling: startup
     min_dampratio: 0.02
+    restitution_bounce_steps: 3
+    bounce_threshold: 0.5
   push:
     enabled: true
     interval_s: 8.0
@@ -263,7 +265,7 @@ env:
       down_fraction: 0.5
       fall_moves_down: true
     commands:
-      enabled: true
+      enabled: false
       lin_vel_x:
       - -0.8
       - 1.0

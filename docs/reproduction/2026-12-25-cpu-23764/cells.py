@@ -2,8 +2,9 @@
 
     CHECKPOINT [ENVS_PER_CELL] [TYPE:LEVEL ...] [KEY=VALUE ...]
 
-Cells default to ``defaults``; ``KEY=VALUE`` arguments are the probe's own options. One 20 s episode per env forward
-at 0.5 m/s with randomization, pushes and noise on, as in ``barlowwalk.terrain_eval``.
+Cells default to ``defaults``; ``KEY=VALUE`` arguments are the probe's own options, and ``bounce=K`` sets
+``env.domain_rand.restitution_bounce_steps`` to K (PhysX's bounce rule, docs/domain_randomization.md). One 20 s episode
+per env forward at 0.5 m/s with randomization, pushes and noise on, as in ``barlowwalk.terrain_eval``.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ def placed_cells(argv: list[str], defaults: tuple[str, ...]) -> PlacedCells:
     types = list(dict.fromkeys(t for t, _ in cells))
     levels = sorted({level for _, level in cells})
     num_envs = per_cell * len(types) * len(levels)
-    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED))
+    sets = [f"env.domain_rand.restitution_bounce_steps={options['bounce']}"] if "bounce" in options else None
+    loaded = load_policy(checkpoint, "cpu", num_envs, overrides=eval_overrides(DEFAULT_SPEED), sets=sets)
     assignment = assign_cells(loaded.env.terrain, types, levels, loaded.env.num_envs, loaded.env.device)
     loaded.env.place_on_tiles(assignment.levels, assignment.cols)
     return PlacedCells(checkpoint, per_cell, cells, options, loaded, assignment)

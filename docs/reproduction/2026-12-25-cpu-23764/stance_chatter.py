@@ -4,7 +4,7 @@ steps (stance, after the touchdown; ``stance=K``, default 3), and the share of t
 lost, both by the third of the env's restitution draw.
 
     PYTHONPATH=. python docs/reproduction/2026-12-25-cpu-23764/stance_chatter.py CHECKPOINT [ENVS_PER_CELL]
-        [TYPE:LEVEL ...] [stance=K]
+        [TYPE:LEVEL ...] [stance=K] [bounce=K]
 
 Cells default to level 6 of stairs up and rough ground; one 20 s episode per env forward at 0.5 m/s with randomization,
 pushes and noise on, as in ``barlowwalk.terrain_eval``. A throwaway probe (thirty-fourth session), not a test.
