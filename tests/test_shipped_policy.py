@@ -3,7 +3,8 @@
 On the CPU with few envs: it walks 10 s at 0.5 m/s without a fall and within the tracking bar; the exported files
 are what the export code makes of the checkpoint today; the contract (policy.json) rebuilds the training env's
 observations and history exactly; and barlowwalk.sim2sim, which reads nothing but the exported files, walks it in
-plain MuJoCo without importing tron1_env, barlow_rsl or torch.
+plain MuJoCo without importing tron1_env, barlow_rsl or torch. The committed tron1_rough policy's export
+(resources/policies/exported_tron1_rough_barlow/) is checked to be current and to walk in plain MuJoCo too.
 """
 
 from __future__ import annotations
@@ -20,11 +21,13 @@ import torch
 REPO = Path(__file__).resolve().parents[1]
 POLICY = REPO / "resources" / "policies" / "tron1_flat_barlow.pt"
 EXPORTED = POLICY.parent / "exported"
+ROUGH_POLICY = POLICY.parent / "tron1_rough_barlow.pt"
+ROUGH_EXPORTED = POLICY.parent / "exported_tron1_rough_barlow"
 COMMAND = [0.5, 0.0, 0.0]
 
 
-def shipped_runner(num_envs: int, sets: list[str] = ()):
-    """A runner with the shipped checkpoint's actor, its env built from the checkpoint's own config under ``COMMAND``
+def shipped_runner(num_envs: int, sets: list[str] = (), policy: Path = POLICY):
+    """A runner with a shipped checkpoint's actor, its env built from the checkpoint's own config under ``COMMAND``
     (what ``play.py --policy`` does)."""
     from tron1_env.utils.config import dotted_to_nested, merge
 
@@ -33,11 +36,11 @@ def shipped_runner(num_envs: int, sets: list[str] = ()):
     from barlowwalk.evaluate import command_overrides
     from barlowwalk.runner import BarlowRunner
 
-    run = run_config.resolve(config=saved_run_config(read_checkpoint(POLICY)), sets=list(sets),
+    run = run_config.resolve(config=saved_run_config(read_checkpoint(policy)), sets=list(sets),
                              flags={"env.num_envs": num_envs})
     run.env = merge(run.env, dotted_to_nested(command_overrides(COMMAND, run.env)), "env")
     runner = BarlowRunner.build(run, "cpu")
-    runner.load(str(POLICY), load_cfg={"actor": True}, map_location="cpu")
+    runner.load(str(policy), load_cfg={"actor": True}, map_location="cpu")
     return runner, run
 
 
@@ -59,19 +62,21 @@ def test_shipped_policy_walks(played):
     assert metrics["distance"] > 0.8 * 10.0 * COMMAND[0], metrics  # it walks forward, not only in place
 
 
-def test_shipped_export_is_current(played, tmp_path):
-    """resources/policies/exported/ is what the export code writes for the shipped checkpoint now (re-export with
-    ``python play.py --task tron1_flat --policy resources/policies/tron1_flat_barlow.pt`` when this fails)."""
+@pytest.mark.parametrize("policy, exported, iteration", [(POLICY, EXPORTED, 801),
+                                                         (ROUGH_POLICY, ROUGH_EXPORTED, 26050)], ids=["flat", "rough"])
+def test_shipped_export_is_current(policy, exported, iteration, tmp_path):
+    """The committed exports are what the export code writes for their checkpoints now (re-export with ``python
+    play.py --policy resources/policies/<name>.pt`` when this fails)."""
     from barlowwalk.exporting import export
 
-    runner, run = played
-    export(runner.get_inference_policy("cpu"), runner.env, run, tmp_path, str(POLICY), 801)
+    runner, run = shipped_runner(num_envs=1, policy=policy)
+    export(runner.get_inference_policy("cpu"), runner.env, run, tmp_path, str(policy), iteration)
     fresh = json.loads((tmp_path / "policy.json").read_text())
-    shipped = json.loads((EXPORTED / "policy.json").read_text())
-    assert shipped["source_checkpoint"] == "resources/policies/tron1_flat_barlow.pt"
+    shipped = json.loads((exported / "policy.json").read_text())
+    assert shipped["source_checkpoint"] == str(policy.relative_to(REPO))
     fresh["source_checkpoint"] = shipped["source_checkpoint"]
     assert fresh == shipped
-    assert (EXPORTED / "policy.pt").is_file()
+    assert (exported / "policy.pt").is_file()
 
 
 def test_contract_rebuilds_the_env_observations():
@@ -101,12 +106,14 @@ def test_contract_rebuilds_the_env_observations():
     np.testing.assert_allclose(controller.q_target, env.sim.ctrl[0].numpy(), atol=1e-5)
 
 
-def test_sim2sim_walks_the_shipped_export_without_our_env_or_learning_code():
+# the share of the commanded distance each must walk: the flat walking bar's, and the fixed-level evaluation's success
+@pytest.mark.parametrize("exported, min_share", [(EXPORTED, 0.8), (ROUGH_EXPORTED, 0.5)], ids=["flat", "rough"])
+def test_sim2sim_walks_the_shipped_export_without_our_env_or_learning_code(exported, min_share):
     forbidden = ["tron1_env", "barlow_rsl", "torch", "warp", "mujoco_warp", "rsl_rl"]
     script = (
         "import atexit, runpy, sys\n"
         f"atexit.register(lambda: print('IMPORTED', sorted({{m.split('.')[0] for m in sys.modules}} & {set(forbidden)!r})))\n"
-        f"sys.argv = ['sim2sim', {str(EXPORTED)!r}, '--seconds', '5']\n"
+        f"sys.argv = ['sim2sim', {str(exported)!r}, '--seconds', '5']\n"
         "runpy.run_module('barlowwalk.sim2sim', run_name='__main__')\n"
     )
     proc = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, timeout=300)
@@ -114,7 +121,7 @@ def test_sim2sim_walks_the_shipped_export_without_our_env_or_learning_code():
     assert "IMPORTED []" in proc.stdout, proc.stdout
     assert "fell               no (after 5.00 s)" in proc.stdout, proc.stdout
     distance = float(proc.stdout.split("distance")[1].split()[0])
-    assert distance > 0.8 * 5.0 * COMMAND[0], proc.stdout
+    assert distance > min_share * 5.0 * COMMAND[0], proc.stdout
 
 
 def test_sim2sim_falls_without_the_recurrent_state_rule(monkeypatch):
