@@ -34,6 +34,8 @@ def drop_test(e: float, steps: int | None, drop: float) -> dict[str, float]:
         if i >= SETTLE // 2:
             stand_vz.append(env.sim.qvel[0, 2].abs().item())
     standing = env.sim.qpos[0, 2].item()
+    dist = env.sim.data.contact.dist.numpy()[: int(env.sim.data.nacon.numpy()[0])]
+    depth = (-dist).max(initial=0.0)  # the deepest contact's penetration
     env.sim.qpos[:, 2] += drop
     env.sim.qvel.zero_()
     heights, landed, fell = [], False, False
@@ -44,14 +46,15 @@ def drop_test(e: float, steps: int | None, drop: float) -> dict[str, float]:
         if landed and not fell:
             heights.append(env.sim.qpos[0, 2].item() - standing)
     lowest = min(range(len(heights)), key=heights.__getitem__)  # before the fall, where it falls
-    return {"standing": standing, "stand_vz": sum(stand_vz) / len(stand_vz), "sink": -heights[lowest],
+    return {"standing": standing, "depth": depth, "stand_vz": sum(stand_vz) / len(stand_vz), "sink": -heights[lowest],
             "rebound": max(heights[lowest:]), "fell": fell}
 
 
 def main() -> None:
     drop = float(sys.argv[1]) if len(sys.argv) > 1 else 0.15
     print(f"Dropped from {drop * 100:.0f} cm above standing (touchdown at ~{(2 * 9.81 * drop) ** 0.5:.1f} m/s). Per "
-          "cell: the base's standing height against e = 0's (mm) and its mean |vz| standing (m/s), before the drop; "
+          "cell: the base's standing height against e = 0's (mm), how deep its soles are in the ground (the deepest "
+          "contact, mm) and its mean |vz| standing (m/s), before the drop; "
           "after it, how far the base sinks below its standing height and how high it then rebounds above it (cm), "
           "or that the robot falls (its episode ends)\n")
     ks = [None, 1, 2, 3, 6]
@@ -62,7 +65,7 @@ def main() -> None:
         cells = [drop_test(e, k, drop) for k in ks]
         reference = reference or cells[0]["standing"]
         print(f"| {e} | " + " | ".join(
-            f"{(c['standing'] - reference) * 1000:+.0f} mm, {c['stand_vz']:.3f}; "
+            f"{(c['standing'] - reference) * 1000:+.0f} mm, {c['depth'] * 1000:.1f} mm, {c['stand_vz']:.3f}; "
             + ("falls" if c["fell"] else f"sinks {c['sink'] * 100:.1f}, rebounds {c['rebound'] * 100:.1f}")
             for c in cells) + " |")
 
