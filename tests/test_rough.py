@@ -82,6 +82,7 @@ def test_registered_with_the_full_setup(env):
     assert (dr.link_mass_scale, dr.payload_mass) == ([0.8, 1.2], [-1, 3])
     assert (dr.friction, dr.restitution) == ([0.6, 1.125], [0, 0.5])  # PhysX's averages with the ground's 1 and 0
     assert (dr.restitution_bounce_steps, dr.bounce_threshold) == (3, 0.5)  # and its bounce rule
+    assert env.domain_rand.gates_restitution
     assert cfg.curriculum.terrain.rule == "commanded_distance"
     assert (dr.kp_scale, dr.kd_scale, dr.motor_strength) == ([0.9, 1.1], [0.9, 1.1], [0.8, 1.2])
     assert dr.base_com_offset == [[-0.075, 0.075], [-0.05, 0.05], [-0.05, 0.05]]
