@@ -62,14 +62,15 @@ def test_shipped_policy_walks(played):
     assert metrics["distance"] > 0.8 * 10.0 * COMMAND[0], metrics  # it walks forward, not only in place
 
 
-@pytest.mark.parametrize("policy, exported, iteration", [(POLICY, EXPORTED, 801),
-                                                         (ROUGH_POLICY, ROUGH_EXPORTED, 26050)], ids=["flat", "rough"])
-def test_shipped_export_is_current(policy, exported, iteration, tmp_path):
+@pytest.mark.parametrize("policy, exported", [(POLICY, EXPORTED), (ROUGH_POLICY, ROUGH_EXPORTED)], ids=["flat", "rough"])
+def test_shipped_export_is_current(policy, exported, tmp_path):
     """The committed exports are what the export code writes for their checkpoints now (re-export with ``python
     play.py --policy resources/policies/<name>.pt`` when this fails)."""
+    from barlowwalk.checkpoint import read_checkpoint
     from barlowwalk.exporting import export
 
     runner, run = shipped_runner(num_envs=1, policy=policy)
+    iteration = read_checkpoint(policy)["iter"]
     export(runner.get_inference_policy("cpu"), runner.env, run, tmp_path, str(policy), iteration)
     fresh = json.loads((tmp_path / "policy.json").read_text())
     shipped = json.loads((exported / "policy.json").read_text())
